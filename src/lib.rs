@@ -1,0 +1,24 @@
+//! atoll: real-scale island area and coastline from a Google Earth Studio orbit, a Pi-Long
+//! reconstruction and per-frame island masks.
+//!
+//! Data flows one way through typed stages, each in its own module:
+//!
+//! ```text
+//! footage/ (GES tracking JSON) ─┐
+//! reconstruction/ (Pi-Long)    ─┼→ Scene ─align→ aligned cloud ─vote→ island points ─area→ Measurement
+//! masks/ (PNG per frame)       ─┘
+//! ```
+//!
+//! Pure computation ([`geodesy`], [`align`], [`vote`], [`area`]) knows nothing of files;
+//! [`io`] reads and writes the formats; the binary is glue.
+
+pub mod align;
+pub mod area;
+pub mod camera;
+pub mod cloud;
+pub mod geodesy;
+pub mod io;
+pub mod mask;
+pub mod measure;
+pub mod synth;
+pub mod vote;
