@@ -1,1 +1,49 @@
-fn main() {}
+//! The `atoll` command: a thin layer over the library.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+use cli::ui::Ui;
+use std::process::ExitCode;
+
+/// Real-scale island area and coastline from a Google Earth Studio orbit.
+#[derive(Debug, Parser)]
+#[command(name = "atoll", version, about, long_about = None)]
+struct Cli {
+    /// Show no progress bars or summaries.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    /// More log output on stderr (-v info, -vv debug, -vvv trace).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Write a synthetic island scene (GES tracking, Pi-Long reconstruction, masks, truth).
+    Synth(cli::synth::SynthArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => log::LevelFilter::Warn,
+        1 => log::LevelFilter::Info,
+        2 => log::LevelFilter::Debug,
+        _ => log::LevelFilter::Trace,
+    };
+    env_logger::Builder::new().filter_level(level).parse_env("ATOLL_LOG").init();
+    let ui = Ui { quiet: cli.quiet };
+    let result = match cli.command {
+        Command::Synth(args) => cli::synth::run(args, &ui),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("atoll: error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,35 @@
+//! Progress bars and quiet mode shared by every subcommand.
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+
+/// How much the command shows on stderr.
+#[derive(Debug, Clone, Copy)]
+pub struct Ui {
+    /// No progress bars and no summary lines.
+    pub quiet: bool,
+}
+
+impl Ui {
+    /// A progress bar over `len` steps, hidden when quiet or when stderr is not a terminal.
+    pub fn progress(&self, len: u64, message: &str) -> ProgressBar {
+        let bar = ProgressBar::new(len);
+        if self.quiet || !std::io::stderr().is_terminal() {
+            bar.set_draw_target(ProgressDrawTarget::hidden());
+        }
+        bar.set_style(
+            ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise}")
+                .expect("static template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(message.to_string());
+        bar
+    }
+
+    /// A summary line on stderr unless quiet.
+    pub fn say(&self, line: &str) {
+        if !self.quiet {
+            eprintln!("{line}");
+        }
+    }
+}
