@@ -42,7 +42,10 @@ impl Geodetic {
     /// assert!((p.x - 6_378_137.0).abs() < 1e-6); // on the equator at Greenwich, metres
     /// ```
     pub fn to_ecef(&self) -> Vector3<f64> {
-        let (lat, lon) = (self.latitude_deg.to_radians(), self.longitude_deg.to_radians());
+        let (lat, lon) = (
+            self.latitude_deg.to_radians(),
+            self.longitude_deg.to_radians(),
+        );
         let (sl, cl) = lat.sin_cos();
         let n = WGS84_A_M / (1.0 - WGS84_E2 * sl * sl).sqrt();
         Vector3::new(
@@ -98,17 +101,7 @@ impl Geodetic {
 pub fn ecef_to_enu_rotation(latitude_deg: f64, longitude_deg: f64) -> Matrix3<f64> {
     let (sl, cl) = latitude_deg.to_radians().sin_cos();
     let (so, co) = longitude_deg.to_radians().sin_cos();
-    Matrix3::new(
-        -so,
-        co,
-        0.0,
-        -sl * co,
-        -sl * so,
-        cl,
-        cl * co,
-        cl * so,
-        sl,
-    )
+    Matrix3::new(-so, co, 0.0, -sl * co, -sl * so, cl, cl * co, cl * so, sl)
 }
 
 /// A local East-North-Up frame (metres) tangent to WGS 84 at `origin`.
@@ -163,11 +156,21 @@ mod tests {
     #[test]
     fn ecef_known_values() {
         // North pole: z = b = a(1 - f).
-        let p = Geodetic { latitude_deg: 90.0, longitude_deg: 0.0, height_m: 0.0 }.to_ecef();
+        let p = Geodetic {
+            latitude_deg: 90.0,
+            longitude_deg: 0.0,
+            height_m: 0.0,
+        }
+        .to_ecef();
         assert!((p.z - WGS84_A_M * (1.0 - WGS84_F)).abs() < 1e-6);
         assert!(p.x.abs() < 1e-6);
         // 45° N, 90° E at 1000 m: published value (e.g. pymap3d) y = 4518297.985630 m.
-        let q = Geodetic { latitude_deg: 45.0, longitude_deg: 90.0, height_m: 1000.0 }.to_ecef();
+        let q = Geodetic {
+            latitude_deg: 45.0,
+            longitude_deg: 90.0,
+            height_m: 1000.0,
+        }
+        .to_ecef();
         assert!(q.x.abs() < 1e-6);
         assert!((q.y - 4_518_297.985_630).abs() < 1e-3, "{}", q.y);
         assert!((q.z - 4_488_055.515_647).abs() < 1e-3, "{}", q.z);
@@ -178,7 +181,11 @@ mod tests {
         for lat in [-89.9, -60.0, -41.25, 0.0, 12.5, 40.69, 75.0, 89.99] {
             for lon in [-179.9, -74.04, 0.0, 33.3, 174.87] {
                 for h in [-100.0, 0.0, 35.0, 500.0, 9000.0] {
-                    let g = Geodetic { latitude_deg: lat, longitude_deg: lon, height_m: h };
+                    let g = Geodetic {
+                        latitude_deg: lat,
+                        longitude_deg: lon,
+                        height_m: h,
+                    };
                     let b = Geodetic::from_ecef(&g.to_ecef());
                     assert!((b.latitude_deg - lat).abs() < 1e-10, "{lat} {lon} {h}");
                     assert!((b.longitude_deg - lon).abs() < 1e-10);
@@ -203,6 +210,11 @@ mod tests {
         assert!((g.latitude_deg + 41.2583).abs() < 1e-10);
         assert!((g.height_m - 500.0).abs() < 1e-6);
         // East is east: longitude grows.
-        assert!(frame.enu_to_geodetic(&Vector3::new(100.0, 0.0, 0.0)).longitude_deg > 174.8676);
+        assert!(
+            frame
+                .enu_to_geodetic(&Vector3::new(100.0, 0.0, 0.0))
+                .longitude_deg
+                > 174.8676
+        );
     }
 }

@@ -34,7 +34,10 @@ fn main() -> ExitCode {
         2 => log::LevelFilter::Debug,
         _ => log::LevelFilter::Trace,
     };
-    env_logger::Builder::new().filter_level(level).parse_env("ATOLL_LOG").init();
+    env_logger::Builder::new()
+        .filter_level(level)
+        .parse_env("ATOLL_LOG")
+        .init();
     let ui = Ui { quiet: cli.quiet };
     let result = match cli.command {
         Command::Synth(args) => cli::synth::run(args, &ui),

@@ -18,12 +18,20 @@ impl Mask {
     /// assert!(m.get(1, 0) && !m.get(0, 0));
     /// ```
     pub fn new(width: u32, height: u32, bits: Vec<bool>) -> Option<Mask> {
-        (bits.len() == width as usize * height as usize).then_some(Mask { width, height, bits })
+        (bits.len() == width as usize * height as usize).then_some(Mask {
+            width,
+            height,
+            bits,
+        })
     }
 
     /// An all-false mask.
     pub fn empty(width: u32, height: u32) -> Mask {
-        Mask { width, height, bits: vec![false; width as usize * height as usize] }
+        Mask {
+            width,
+            height,
+            bits: vec![false; width as usize * height as usize],
+        }
     }
 
     /// Width in pixels.

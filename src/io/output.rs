@@ -20,7 +20,10 @@ pub struct OutputError {
 
 impl OutputError {
     fn new(path: &Path, source: io::Error) -> OutputError {
-        OutputError { path: path.to_path_buf(), source }
+        OutputError {
+            path: path.to_path_buf(),
+            source,
+        }
     }
 }
 
@@ -43,7 +46,12 @@ impl StagedOutput {
             fs::remove_dir_all(&staging).map_err(|e| OutputError::new(&staging, e))?;
         }
         fs::create_dir(&staging).map_err(|e| OutputError::new(dir, e))?;
-        Ok(StagedOutput { dir: dir.to_path_buf(), staging, files: Vec::new(), committed: false })
+        Ok(StagedOutput {
+            dir: dir.to_path_buf(),
+            staging,
+            files: Vec::new(),
+            committed: false,
+        })
     }
 
     /// The final folder.
@@ -57,7 +65,8 @@ impl StagedOutput {
         F: FnOnce(&mut dyn Write) -> io::Result<()>,
     {
         let path = self.staging.join(name);
-        let file = fs::File::create(&path).map_err(|e| OutputError::new(&self.dir.join(name), e))?;
+        let file =
+            fs::File::create(&path).map_err(|e| OutputError::new(&self.dir.join(name), e))?;
         let mut out = BufWriter::new(file);
         write(&mut out)
             .and_then(|()| out.flush())
@@ -73,7 +82,8 @@ impl StagedOutput {
         let mut done = Vec::with_capacity(self.files.len());
         for name in &self.files {
             let target = self.dir.join(name);
-            fs::rename(self.staging.join(name), &target).map_err(|e| OutputError::new(&target, e))?;
+            fs::rename(self.staging.join(name), &target)
+                .map_err(|e| OutputError::new(&target, e))?;
             done.push(target);
         }
         self.committed = true;
@@ -113,7 +123,10 @@ mod tests {
         assert!(err.unwrap_err().to_string().contains("b.json"));
         let paths = out.commit().unwrap();
         assert_eq!(paths, vec![tmp.path().join("a.json")]);
-        let names: Vec<_> = fs::read_dir(tmp.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names, vec!["a.json"]);
     }
 }
