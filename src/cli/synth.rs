@@ -1,11 +1,232 @@
-//! `atoll synth` (being written).
+//! `atoll synth OUTLINE --out DIR`: a synthetic island scene in the real input formats.
+
 use super::ui::Ui;
+use anyhow::Context;
+use atoll::io::outline::read_outline_file;
+use atoll::synth::{write_scene, OrbitMode, Stage, SynthConfig};
+use std::path::PathBuf;
+
+/// Orbit altitude profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OrbitArg {
+    /// Constant altitude.
+    Circle,
+    /// Altitude rising linearly over the orbit.
+    Helix,
+    /// Altitude going up and down twice per orbit.
+    Wave,
+}
 
 /// Arguments of `atoll synth`.
 #[derive(Debug, clap::Args)]
-pub struct SynthArgs {}
+pub struct SynthArgs {
+    /// Island outline: GeoJSON Polygon or MultiPolygon in lon/lat (bare, Feature or FeatureCollection).
+    pub outline: PathBuf,
+    /// Scene folder to write (created; must be empty unless --force).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Write into a folder that already has files (they are overwritten).
+    #[arg(long)]
+    pub force: bool,
+    /// Number of frames, evenly round one orbit.
+    #[arg(long, default_value_t = 90)]
+    pub frames: usize,
+    /// Image size, WIDTHxHEIGHT pixels.
+    #[arg(long, default_value = "1920x1080", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 40.0)]
+    pub fov: f64,
+    /// View angle to the island centre off nadir, degrees.
+    #[arg(long, default_value_t = 55.0)]
+    pub tilt: f64,
+    /// Orbit radius, metres (default: automatic framing).
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// Orbit altitude above the sea, metres (default: automatic framing).
+    #[arg(long)]
+    pub altitude: Option<f64>,
+    /// Altitude profile of the orbit.
+    #[arg(long, value_enum, default_value_t = OrbitArg::Circle)]
+    pub orbit: OrbitArg,
+    /// Relative altitude change of the helix and wave orbits.
+    #[arg(long, default_value_t = 0.15)]
+    pub altitude_variation: f64,
+    /// Fraction of confident points kept (Pi-Long's sample_ratio).
+    #[arg(long, default_value_t = 0.05)]
+    pub keep: f64,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = SynthConfig::default().seed)]
+    pub seed: u64,
+    /// Turn every error off (thinning and the random similarity still apply).
+    #[arg(long)]
+    pub clean: bool,
+    /// Model input width, pixels (height: the aspect ratio rounded to a multiple of 14).
+    #[arg(long, default_value_t = 504)]
+    pub model_width: u32,
+    /// Also write shaded RGB frames to footage/frames/.
+    #[arg(long)]
+    pub frames_rgb: bool,
+    /// Number of box buildings on the island.
+    #[arg(long, default_value_t = 0)]
+    pub buildings: usize,
+    /// Number of piers from the shore.
+    #[arg(long, default_value_t = 0)]
+    pub piers: usize,
+    /// Land height at the shoreline, metres.
+    #[arg(long, default_value_t = 2.0)]
+    pub shore_height: f64,
+    /// Highest ground, metres (default: from the island's size, 10 to 30 m).
+    #[arg(long)]
+    pub peak_height: Option<f64>,
+    /// Heightfield cell size, metres (default: max(0.5, extent / 4000)).
+    #[arg(long)]
+    pub cell_size: Option<f64>,
+    /// Relative depth noise on land (standard deviation).
+    #[arg(long, default_value_t = 0.003)]
+    pub depth_noise_land: f64,
+    /// Relative depth noise on the sea (standard deviation).
+    #[arg(long, default_value_t = 0.02)]
+    pub depth_noise_sea: f64,
+    /// Fraction of rays that become floaters.
+    #[arg(long, default_value_t = 0.002)]
+    pub floaters: f64,
+    /// RMS pose-drift rotation, degrees.
+    #[arg(long, default_value_t = 0.1)]
+    pub drift_deg: f64,
+    /// RMS pose-drift translation, fraction of the camera-to-target distance.
+    #[arg(long, default_value_t = 0.002)]
+    pub drift_frac: f64,
+    /// Peak mask boundary jitter, pixels.
+    #[arg(long, default_value_t = 2.0)]
+    pub mask_jitter: f64,
+    /// Standard deviation of the per-frame mask dilation/erosion, pixels.
+    #[arg(long, default_value_t = 1.0)]
+    pub mask_bias: f64,
+    /// Mean number of false mask blobs on the water per frame.
+    #[arg(long, default_value_t = 0.3)]
+    pub false_blobs: f64,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT, e.g. 1920x1080"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("size {s:?} is not WIDTHxHEIGHT, e.g. 1920x1080"))
+    };
+    Ok((n(w)?, n(h)?))
+}
+
+impl SynthArgs {
+    /// The library configuration.
+    pub fn config(&self) -> SynthConfig {
+        let mut c = SynthConfig {
+            seed: self.seed,
+            clean: self.clean,
+            render_rgb: self.frames_rgb,
+            ..SynthConfig::default()
+        };
+        let w = &mut c.world;
+        w.buildings = self.buildings;
+        w.piers = self.piers;
+        w.shore_height_m = self.shore_height;
+        w.peak_height_m = self.peak_height;
+        w.cell_size_m = self.cell_size;
+        let o = &mut c.orbit;
+        o.frames = self.frames;
+        (o.width, o.height) = self.size;
+        o.fov_vertical_deg = self.fov;
+        o.tilt_deg = self.tilt;
+        o.radius_m = self.radius;
+        o.altitude_m = self.altitude;
+        o.altitude_variation = self.altitude_variation;
+        o.mode = match self.orbit {
+            OrbitArg::Circle => OrbitMode::Circle,
+            OrbitArg::Helix => OrbitMode::Helix,
+            OrbitArg::Wave => OrbitMode::Wave,
+        };
+        let r = &mut c.reconstruction;
+        r.keep = self.keep;
+        r.model_width = self.model_width;
+        r.depth_noise_land = self.depth_noise_land;
+        r.depth_noise_sea = self.depth_noise_sea;
+        r.floater_fraction = self.floaters;
+        r.drift_rotation_deg = self.drift_deg;
+        r.drift_translation_frac = self.drift_frac;
+        let m = &mut c.masks;
+        m.jitter_px = self.mask_jitter;
+        m.bias_sd_px = self.mask_bias;
+        m.blob_rate = self.false_blobs;
+        c
+    }
+}
+
+/// The command line as typed, with arguments quoted where a shell would need it.
+fn command_line() -> String {
+    std::env::args()
+        .enumerate()
+        .map(|(i, a)| {
+            let a = if i == 0 { "atoll".to_string() } else { a };
+            if a.is_empty()
+                || a.chars()
+                    .any(|c| !(c.is_ascii_alphanumeric() || "-_./=:,+@".contains(c)))
+            {
+                format!("'{}'", a.replace('\'', r"'\''"))
+            } else {
+                a
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
 
 /// Runs `atoll synth`.
-pub fn run(_args: SynthArgs, _ui: &Ui) -> anyhow::Result<()> {
-    anyhow::bail!("atoll synth is not built yet")
+pub fn run(args: SynthArgs, ui: &Ui) -> anyhow::Result<()> {
+    let cfg = args.config();
+    cfg.validate()?;
+    let outline = read_outline_file(&args.outline)?;
+    if args.out.exists() {
+        let busy = std::fs::read_dir(&args.out)
+            .with_context(|| format!("cannot read the output folder {}", args.out.display()))?
+            .next()
+            .is_some();
+        if busy && !args.force {
+            anyhow::bail!(
+                "the output folder {} is not empty; choose another or pass --force to overwrite",
+                args.out.display()
+            );
+        }
+    }
+    let n = cfg.orbit.frames as u64;
+    let points = ui.progress(n, "pointmaps");
+    let masks = ui.progress(n, if cfg.render_rgb { "masks+rgb" } else { "masks" });
+    let progress = |stage: Stage, done: usize, _total: usize| match stage {
+        Stage::World => {}
+        Stage::Reconstruction => points.set_position(done as u64),
+        Stage::Masks => masks.set_position(done as u64),
+    };
+    let truth = write_scene(&outline, &cfg, &args.out, Some(&command_line()), &progress)
+        .with_context(|| {
+            format!(
+                "cannot make a scene from the outline {}",
+                args.outline.display()
+            )
+        })?;
+    points.finish_and_clear();
+    masks.finish_and_clear();
+    ui.say(&format!(
+        "wrote {}: {} frames {}x{}, {} points, land {:.0} m² (outline {:.0} m² geodesic), scale {:.4}",
+        args.out.display(),
+        truth.frames,
+        truth.image_size[0],
+        truth.image_size[1],
+        truth.points.kept,
+        truth.areas.land_area_cells_m2,
+        truth.areas.outline_geodesic_area_m2,
+        truth.enu_to_reconstruction.scale,
+    ));
+    Ok(())
 }

@@ -1,0 +1,379 @@
+//! Tuning of synthetic scenes: one `...Config` per stage, gathered in [`SynthConfig`].
+//!
+//! Every default is explained in `docs/synthetic.md`. Lengths are metres in the local ENU frame,
+//! angles are degrees, image quantities are pixels at the stated image size.
+
+use super::SynthError;
+use serde::{Deserialize, Serialize};
+
+/// Everything that decides a synthetic scene: the seed, the world, the orbit, the
+/// reconstruction error model and the mask error model.
+///
+/// ```
+/// use atoll::synth::SynthConfig;
+/// let cfg = SynthConfig { clean: true, ..SynthConfig::default() };
+/// let eff = cfg.effective();
+/// assert_eq!(eff.reconstruction.depth_noise_land, 0.0); // --clean turns every error off
+/// assert_eq!(eff.reconstruction.keep, cfg.reconstruction.keep); // thinning still applies
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SynthConfig {
+    /// Seed of every random stream (world bumps, buildings, noise, thinning, similarity).
+    pub seed: u64,
+    /// Turn every error off: no drift, depth noise, floaters or mask error. Thinning, the
+    /// confidence filter and the random similarity still apply.
+    pub clean: bool,
+    /// Terrain, buildings and piers.
+    pub world: WorldConfig,
+    /// Camera path and image geometry.
+    pub orbit: OrbitConfig,
+    /// Pi-Long-like pointmaps and their errors.
+    pub reconstruction: ReconstructionConfig,
+    /// SAM3-like mask errors.
+    pub masks: MaskNoiseConfig,
+    /// Also render shaded RGB frames (`footage/frames/frame_0000.png`, ...).
+    pub render_rgb: bool,
+}
+
+impl Default for SynthConfig {
+    fn default() -> Self {
+        SynthConfig {
+            seed: 20_240_601,
+            clean: false,
+            world: WorldConfig::default(),
+            orbit: OrbitConfig::default(),
+            reconstruction: ReconstructionConfig::default(),
+            masks: MaskNoiseConfig::default(),
+            render_rgb: false,
+        }
+    }
+}
+
+impl SynthConfig {
+    /// The configuration actually used: with `clean` set, every error parameter is zero.
+    pub fn effective(&self) -> SynthConfig {
+        let mut c = self.clone();
+        if c.clean {
+            let r = &mut c.reconstruction;
+            r.depth_noise_land = 0.0;
+            r.depth_noise_sea = 0.0;
+            r.floater_fraction = 0.0;
+            r.drift_rotation_deg = 0.0;
+            r.drift_translation_frac = 0.0;
+            r.drift_scale_frac = 0.0;
+            c.masks = MaskNoiseConfig::none();
+        }
+        c
+    }
+
+    /// Checks every parameter's range; the error names the parameter and its allowed range.
+    pub fn validate(&self) -> Result<(), SynthError> {
+        let bad = |what: &str| Err(SynthError::InvalidConfig(what.to_string()));
+        let o = &self.orbit;
+        let r = &self.reconstruction;
+        let w = &self.world;
+        let m = &self.masks;
+        if o.frames == 0 || o.frames > 100_000 {
+            return bad("frames must be between 1 and 100000");
+        }
+        if o.width < 2 || o.height < 2 || o.width > 16_384 || o.height > 16_384 {
+            return bad("image size must be between 2x2 and 16384x16384 pixels");
+        }
+        if !(1.0..=150.0).contains(&o.fov_vertical_deg) {
+            return bad("vertical field of view must be between 1 and 150 degrees");
+        }
+        if !(5.0..=85.0).contains(&o.tilt_deg) {
+            return bad("tilt must be between 5 and 85 degrees off nadir");
+        }
+        if !(0.05..=1.0).contains(&o.fill) {
+            return bad("fill must be between 0.05 and 1");
+        }
+        if !(0.0..0.9).contains(&o.altitude_variation) {
+            return bad("altitude variation must be in [0, 0.9)");
+        }
+        if !(o.frame_rate > 0.0 && o.frame_rate.is_finite()) {
+            return bad("frame rate must be positive");
+        }
+        for (name, v) in [("radius", o.radius_m), ("altitude", o.altitude_m)] {
+            if let Some(v) = v {
+                if !(v > 0.0 && v.is_finite()) {
+                    return bad(&format!("{name} must be a positive number of metres"));
+                }
+            }
+        }
+        if r.model_width < 14 || r.model_width > o.width.max(14) {
+            return bad("model width must be at least 14 px and at most the image width");
+        }
+        if !(r.keep > 0.0 && r.keep <= 1.0) {
+            return bad("keep must be in (0, 1]");
+        }
+        if !(r.max_range_factor > 0.0 && r.max_range_factor.is_finite()) {
+            return bad("max range factor must be positive");
+        }
+        let fracs = [
+            ("depth noise on land", r.depth_noise_land),
+            ("depth noise on sea", r.depth_noise_sea),
+            ("floater fraction", r.floater_fraction),
+            ("drift translation fraction", r.drift_translation_frac),
+            ("drift scale fraction", r.drift_scale_frac),
+            ("confidence filter factor", r.conf_filter_factor),
+        ];
+        for (name, v) in fracs {
+            if !(0.0..=1.0).contains(&v) {
+                return bad(&format!("{name} must be in [0, 1]"));
+            }
+        }
+        if !(0.0..=10.0).contains(&r.drift_rotation_deg) {
+            return bad("drift rotation must be in [0, 10] degrees");
+        }
+        if !(r.drift_smoothing_frames >= 0.0 && r.drift_smoothing_frames.is_finite()) {
+            return bad("drift smoothing must be a non-negative number of frames");
+        }
+        let [lo, hi] = r.scale_range;
+        if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
+            return bad("similarity scale range must be 0 < min <= max");
+        }
+        if !(w.shore_height_m >= 0.0 && w.shore_height_m < 1000.0) {
+            return bad("shore height must be in [0, 1000) m");
+        }
+        if let Some(p) = w.peak_height_m {
+            if !(p >= w.shore_height_m && p < 5000.0) {
+                return bad("peak height must be at least the shore height and below 5000 m");
+            }
+        }
+        if let Some(c) = w.cell_size_m {
+            if !(c >= 0.01 && c.is_finite()) {
+                return bad("cell size must be at least 0.01 m");
+            }
+        }
+        if !(0.0..=1.0).contains(&w.bump_fraction) {
+            return bad("bump fraction must be in [0, 1]");
+        }
+        if w.buildings > 10_000 || w.piers > 1000 {
+            return bad("at most 10000 buildings and 1000 piers");
+        }
+        let px = [
+            ("mask jitter", m.jitter_px),
+            ("mask bias", m.bias_sd_px),
+            ("false blob rate", m.blob_rate),
+        ];
+        for (name, v) in px {
+            if !(0.0..=100.0).contains(&v) {
+                return bad(&format!("{name} must be in [0, 100]"));
+            }
+        }
+        if !(m.jitter_wavelength_px >= 1.0 && m.jitter_wavelength_px.is_finite()) {
+            return bad("mask jitter wavelength must be at least 1 px");
+        }
+        let [a, b] = m.blob_radius_px;
+        if !(a >= 0.5 && b >= a && b <= 1000.0) {
+            return bad("false blob radius range must be 0.5 <= min <= max <= 1000 px");
+        }
+        Ok(())
+    }
+}
+
+/// Terrain over a sea plane at ENU z = 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct WorldConfig {
+    /// Heightfield cell size, metres; `None` chooses `max(0.5, extent / 4000)`.
+    pub cell_size_m: Option<f64>,
+    /// Height of the land at the shoreline (a seawall or low cliff), metres above the sea.
+    pub shore_height_m: f64,
+    /// Highest ground (without buildings), metres; `None` chooses
+    /// `clamp(0.05·√area, 10, 30)`.
+    pub peak_height_m: Option<f64>,
+    /// Amplitude of the smooth bumps as a fraction of `peak - shore`.
+    pub bump_fraction: f64,
+    /// Number of box buildings placed on land.
+    pub buildings: usize,
+    /// Number of piers (low boxes from the shore into the sea; seen as island by the masks, not
+    /// counted in the outline's land).
+    pub piers: usize,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        WorldConfig {
+            cell_size_m: None,
+            shore_height_m: 2.0,
+            peak_height_m: None,
+            bump_fraction: 0.2,
+            buildings: 0,
+            piers: 0,
+        }
+    }
+}
+
+/// How the altitude changes round the orbit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum OrbitMode {
+    /// Constant altitude (Google Earth Studio's usual orbit).
+    #[default]
+    Circle,
+    /// Altitude rising linearly from `1 - v` to `1 + v` times the base height over the orbit.
+    Helix,
+    /// Altitude `1 + v·sin(4π·i/N)`: two waves per orbit.
+    Wave,
+}
+
+/// Camera path and image geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct OrbitConfig {
+    /// Number of frames, evenly spaced round one full circle.
+    pub frames: usize,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Vertical field of view, degrees.
+    pub fov_vertical_deg: f64,
+    /// Angle of the view to the island centre off nadir, degrees (used unless both radius and
+    /// altitude are given).
+    pub tilt_deg: f64,
+    /// Orbit radius, metres; `None` = automatic framing.
+    pub radius_m: Option<f64>,
+    /// Orbit altitude above the sea, metres; `None` = automatic framing.
+    pub altitude_m: Option<f64>,
+    /// Automatic framing: the island's farthest point reaches this fraction of the half-frame.
+    pub fill: f64,
+    /// Altitude profile.
+    pub mode: OrbitMode,
+    /// Relative altitude variation `v` of the helix and wave modes.
+    pub altitude_variation: f64,
+    /// Frame rate written to the tracking file, frames per second.
+    pub frame_rate: f64,
+}
+
+impl Default for OrbitConfig {
+    fn default() -> Self {
+        OrbitConfig {
+            frames: 90,
+            width: 1920,
+            height: 1080,
+            fov_vertical_deg: 40.0,
+            tilt_deg: 55.0,
+            radius_m: None,
+            altitude_m: None,
+            fill: 0.9,
+            mode: OrbitMode::Circle,
+            altitude_variation: 0.15,
+            frame_rate: 30.0,
+        }
+    }
+}
+
+/// Pi-Long-like reconstruction: pointmaps, their errors, confidence filter and thinning.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ReconstructionConfig {
+    /// Model input width, pixels; the height is `W·h/w` rounded to a multiple of 14.
+    pub model_width: u32,
+    /// Hits farther than this multiple of the camera-to-target distance give no point.
+    pub max_range_factor: f64,
+    /// Relative depth noise (standard deviation) on land.
+    pub depth_noise_land: f64,
+    /// Relative depth noise (standard deviation) on the sea.
+    pub depth_noise_sea: f64,
+    /// Fraction of rays that become floaters (a random depth between 20% and 95% of the true one).
+    pub floater_fraction: f64,
+    /// RMS of the smooth pose-drift rotation, degrees.
+    pub drift_rotation_deg: f64,
+    /// RMS of the smooth pose-drift translation, as a fraction of the camera-to-target distance.
+    pub drift_translation_frac: f64,
+    /// RMS of the smooth per-frame scale drift (about the orbit target), as a fraction.
+    pub drift_scale_frac: f64,
+    /// Gaussian smoothing of the drift random walk, frames (standard deviation).
+    pub drift_smoothing_frames: f64,
+    /// Mean and standard deviation of the confidence of land points.
+    pub conf_land: [f64; 2],
+    /// Mean and standard deviation of the confidence of sea points.
+    pub conf_sea: [f64; 2],
+    /// Points below this factor × the frame's mean confidence are dropped (Pi-Long: 0.75).
+    pub conf_filter_factor: f64,
+    /// Fraction of the surviving points kept at random (Pi-Long's `sample_ratio`).
+    pub keep: f64,
+    /// Range of the random similarity's scale, sampled log-uniformly.
+    pub scale_range: [f64; 2],
+}
+
+impl Default for ReconstructionConfig {
+    fn default() -> Self {
+        ReconstructionConfig {
+            model_width: 504,
+            max_range_factor: 4.0,
+            depth_noise_land: 0.003,
+            depth_noise_sea: 0.02,
+            floater_fraction: 0.002,
+            drift_rotation_deg: 0.1,
+            drift_translation_frac: 0.002,
+            drift_scale_frac: 0.002,
+            drift_smoothing_frames: 8.0,
+            conf_land: [0.9, 0.05],
+            conf_sea: [0.4, 0.15],
+            conf_filter_factor: 0.75,
+            keep: 0.05,
+            scale_range: [0.01, 100.0],
+        }
+    }
+}
+
+/// SAM3-like errors of the island masks, in pixels at the mask's own size.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MaskNoiseConfig {
+    /// Peak boundary displacement of the smooth jitter field, pixels.
+    pub jitter_px: f64,
+    /// Wavelength of the jitter field, pixels.
+    pub jitter_wavelength_px: f64,
+    /// Standard deviation of the per-frame dilation (+) or erosion (−) bias, pixels.
+    pub bias_sd_px: f64,
+    /// Mean number of false blobs on the water per frame (Poisson).
+    pub blob_rate: f64,
+    /// Radius range of a false blob, pixels.
+    pub blob_radius_px: [f64; 2],
+}
+
+impl MaskNoiseConfig {
+    /// No mask error at all.
+    pub fn none() -> Self {
+        MaskNoiseConfig {
+            jitter_px: 0.0,
+            bias_sd_px: 0.0,
+            blob_rate: 0.0,
+            ..MaskNoiseConfig::default()
+        }
+    }
+
+    /// True when every error is off.
+    pub fn is_none(&self) -> bool {
+        self.jitter_px == 0.0 && self.bias_sd_px == 0.0 && self.blob_rate == 0.0
+    }
+}
+
+impl Default for MaskNoiseConfig {
+    fn default() -> Self {
+        MaskNoiseConfig {
+            jitter_px: 2.0,
+            jitter_wavelength_px: 48.0,
+            bias_sd_px: 1.0,
+            blob_rate: 0.3,
+            blob_radius_px: [3.0, 12.0],
+        }
+    }
+}
+
+/// Model input height for a model width: `width·h/w` rounded to a multiple of 14 (at least 14).
+///
+/// ```
+/// use atoll::synth::model_height;
+/// assert_eq!(model_height(504, 1920, 1080), 280); // pixels, as Pi-Long resizes full HD
+/// ```
+pub fn model_height(model_width: u32, width: u32, height: u32) -> u32 {
+    let exact = f64::from(model_width) * f64::from(height) / f64::from(width.max(1));
+    (((exact / 14.0).round() as u32).max(1)) * 14
+}
