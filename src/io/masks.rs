@@ -1,1 +1,559 @@
-//! (being written)
+//! Island mask PNGs, one per frame: a pixel is island when any colour channel is non-zero
+//! (alpha is ignored).
+//!
+//! Any PNG colour type and bit depth is read (grey, grey + alpha, RGB, RGBA and palette at 1, 2,
+//! 4, 8 or 16 bits; palettes and low depths are expanded by the decoder). Masks are written as
+//! 1-bit greyscale PNGs (0 = background, 1 = island, shown white), which every PNG reader takes.
+
+use std::cmp::Ordering;
+use std::fs::File;
+use std::io::{BufReader, Read, Write};
+use std::path::{Path, PathBuf};
+
+use png::{BitDepth, ColorType, Transformations};
+
+use crate::io::{InputError, InputErrorKind};
+use crate::mask::Mask;
+
+/// Largest mask accepted, pixels (16384 × 8192); Google Earth Studio renders at most
+/// 4096 × 2304.
+pub const MAX_MASK_PIXELS: u64 = 1 << 27;
+/// Pixels reserved before any row has been decoded, so a lying header allocates little.
+const INITIAL_RESERVE_PIXELS: usize = 1 << 22;
+
+/// Why a mask PNG could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum MaskError {
+    /// The bytes are not a readable PNG.
+    #[error("not a readable PNG: {0}")]
+    Decode(#[from] png::DecodingError),
+    /// The image is too large to be a frame mask.
+    #[error("image size {width}×{height} exceeds the {MAX_MASK_PIXELS}-pixel limit for masks")]
+    TooLarge {
+        /// Width, pixels.
+        width: u32,
+        /// Height, pixels.
+        height: u32,
+    },
+    /// The decoder produced a layout this reader does not handle (should not happen with
+    /// expansion on).
+    #[error("unsupported PNG layout {color:?} at {depth:?} after expansion")]
+    Unsupported {
+        /// Colour type.
+        color: ColorType,
+        /// Bit depth.
+        depth: BitDepth,
+    },
+    /// The image data ends early.
+    #[error("image data ends after {rows} of {height} rows; the file is truncated")]
+    Truncated {
+        /// Complete rows decoded.
+        rows: usize,
+        /// Rows the header claims.
+        height: u32,
+    },
+    /// A mask of zero width or height cannot be a PNG.
+    #[error("cannot write a {width}×{height} mask: PNG needs a positive width and height")]
+    EmptyMask {
+        /// Width, pixels.
+        width: u32,
+        /// Height, pixels.
+        height: u32,
+    },
+    /// The encoder failed (usually the writer's I/O error).
+    #[error("cannot write PNG: {0}")]
+    Encode(#[from] png::EncodingError),
+}
+
+/// Appends the island flags of one decoded row: `samples` values per pixel of `bytes` bytes
+/// each, of which the first `colours` are colour channels.
+fn push_row(row: &[u8], width: usize, layout: (usize, usize, usize), bits: &mut Vec<bool>) {
+    let (samples, colours, bytes) = layout;
+    let pixel = samples * bytes;
+    if pixel == 1 {
+        bits.extend(row.iter().take(width).map(|&b| b != 0));
+    } else {
+        let colour_bytes = colours * bytes;
+        bits.extend(
+            row.chunks_exact(pixel)
+                .take(width)
+                .map(|p| p.iter().take(colour_bytes).any(|&b| b != 0)),
+        );
+    }
+}
+
+/// Reads a mask PNG (any colour type and bit depth; see the module docs). Pixel (u, v) is
+/// column u, row v from the top-left.
+///
+/// ```
+/// use atoll::io::masks::{read_mask, write_mask};
+/// use atoll::mask::Mask;
+/// let mask = Mask::new(3, 2, vec![true, false, false, false, false, true]).unwrap();
+/// let mut png = Vec::new();
+/// write_mask(&mut png, &mask).unwrap();
+/// assert_eq!(read_mask(&png[..]).unwrap(), mask);
+/// ```
+pub fn read_mask<R: Read>(r: R) -> Result<Mask, MaskError> {
+    let mut decoder = png::Decoder::new(r);
+    decoder.set_transformations(Transformations::EXPAND);
+    decoder.set_ignore_text_chunk(true);
+    let mut reader = decoder.read_info()?;
+    let (width, height, interlaced) = {
+        let info = reader.info();
+        (info.width, info.height, info.interlaced)
+    };
+    if u64::from(width) * u64::from(height) > MAX_MASK_PIXELS {
+        return Err(MaskError::TooLarge { width, height });
+    }
+    let (color, depth) = reader.output_color_type();
+    let (samples, colours) = match color {
+        ColorType::Grayscale => (1, 1),
+        ColorType::GrayscaleAlpha => (2, 1),
+        ColorType::Rgb => (3, 3),
+        ColorType::Rgba => (4, 3),
+        ColorType::Indexed => return Err(MaskError::Unsupported { color, depth }),
+    };
+    let bytes = match depth {
+        BitDepth::Eight => 1,
+        BitDepth::Sixteen => 2,
+        _ => return Err(MaskError::Unsupported { color, depth }),
+    };
+    let layout = (samples, colours, bytes);
+    let (w, h) = (width as usize, height as usize);
+    let mut bits = Vec::with_capacity((w * h).min(INITIAL_RESERVE_PIXELS));
+    if interlaced {
+        // Adam7 rows arrive pass by pass: decode the whole frame (bounded by the pixel limit).
+        let mut buf = vec![0u8; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf)?;
+        for row in buf.chunks_exact(info.line_size.max(1)).take(h) {
+            push_row(row, w, layout, &mut bits);
+        }
+    } else {
+        // Row by row: memory grows only with rows that really decode.
+        while let Some(row) = reader.next_row()? {
+            push_row(row.data(), w, layout, &mut bits);
+        }
+    }
+    // A short stream is reported by the decoder; this guards the invariant all the same.
+    let rows = bits.len() / w.max(1);
+    Mask::new(width, height, bits).ok_or(MaskError::Truncated { rows, height })
+}
+
+/// Reads the mask PNG at `path`; errors name the path.
+///
+/// ```
+/// use atoll::io::masks::read_mask_file;
+/// let e = read_mask_file(std::path::Path::new("no/such/mask.png")).unwrap_err();
+/// assert!(e.to_string().starts_with("no/such/mask.png: cannot read"));
+/// ```
+pub fn read_mask_file(path: &Path) -> Result<Mask, InputError> {
+    let file = File::open(path).map_err(|e| InputError::new(path, e))?;
+    read_mask(BufReader::with_capacity(1 << 16, file)).map_err(|e| InputError::new(path, e))
+}
+
+/// The width and height in pixels of the PNG at `path`, from its header only (cheap).
+///
+/// ```
+/// use atoll::io::masks::{read_mask_size_file, write_mask};
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("frame_0001.png");
+/// write_mask(std::fs::File::create(&path).unwrap(), &atoll::mask::Mask::empty(1920, 1080))
+///     .unwrap();
+/// assert_eq!(read_mask_size_file(&path).unwrap(), (1920, 1080)); // pixels
+/// ```
+pub fn read_mask_size_file(path: &Path) -> Result<(u32, u32), InputError> {
+    let file = File::open(path).map_err(|e| InputError::new(path, e))?;
+    let mut decoder = png::Decoder::new(BufReader::with_capacity(4096, file));
+    let info = decoder
+        .read_header_info()
+        .map_err(|e| InputError::new(path, MaskError::from(e)))?;
+    Ok((info.width, info.height))
+}
+
+/// Writes `mask` as a 1-bit greyscale PNG (island = 1, white). The same mask always gives the
+/// same bytes.
+///
+/// ```
+/// use atoll::io::masks::write_mask;
+/// use atoll::mask::Mask;
+/// let mut png = Vec::new();
+/// write_mask(&mut png, &Mask::empty(640, 360)).unwrap();
+/// assert!(png.starts_with(b"\x89PNG") && png.len() < 1000); // bytes
+/// ```
+pub fn write_mask<W: Write>(w: W, mask: &Mask) -> Result<(), MaskError> {
+    let (width, height) = (mask.width(), mask.height());
+    if width == 0 || height == 0 {
+        return Err(MaskError::EmptyMask { width, height });
+    }
+    let mut encoder = png::Encoder::new(w, width, height);
+    encoder.set_color(ColorType::Grayscale);
+    encoder.set_depth(BitDepth::One);
+    encoder.set_compression(png::Compression::Best);
+    encoder.set_filter(png::FilterType::NoFilter);
+    let mut writer = encoder.write_header()?;
+    let row_bytes = (width as usize).div_ceil(8);
+    let mut data = vec![0u8; row_bytes * height as usize];
+    for (row, out) in mask
+        .bits()
+        .chunks_exact(width as usize)
+        .zip(data.chunks_exact_mut(row_bytes))
+    {
+        for (bits, byte) in row.chunks(8).zip(out.iter_mut()) {
+            *byte = bits
+                .iter()
+                .enumerate()
+                .fold(0u8, |b, (i, &on)| b | (u8::from(on) << (7 - i)));
+        }
+    }
+    writer.write_image_data(&data)?;
+    writer.finish()?;
+    Ok(())
+}
+
+/// Natural order of two file names: digit runs compare by value (`frame_2` < `frame_10`),
+/// the rest byte by byte; names equal by value fall back to plain order.
+fn natural_cmp(a: &str, b: &str) -> Ordering {
+    let (mut x, mut y) = (a.as_bytes(), b.as_bytes());
+    loop {
+        match (x.first(), y.first()) {
+            (None, None) => return a.cmp(b),
+            (None, Some(_)) => return Ordering::Less,
+            (Some(_), None) => return Ordering::Greater,
+            (Some(c), Some(d)) if c.is_ascii_digit() && d.is_ascii_digit() => {
+                let run = |s: &[u8]| s.iter().take_while(|c| c.is_ascii_digit()).count();
+                let (rx, ry) = (run(x), run(y));
+                let (dx, dy) = (x.split_at(rx), y.split_at(ry));
+                let strip = |s: &[u8]| {
+                    let zeros = s.iter().take_while(|&&c| c == b'0').count();
+                    s.split_at(zeros).1.to_vec()
+                };
+                let (nx, ny) = (strip(dx.0), strip(dy.0));
+                let by_value = nx.len().cmp(&ny.len()).then_with(|| nx.cmp(&ny));
+                if by_value != Ordering::Equal {
+                    return by_value;
+                }
+                (x, y) = (dx.1, dy.1);
+            }
+            (Some(c), Some(d)) => {
+                if c != d {
+                    return c.cmp(d);
+                }
+                (x, y) = (&x[1..], &y[1..]);
+            }
+        }
+    }
+}
+
+/// The `*.png` files (extension in any case) of `dir`, in natural name order, so that
+/// `frame_2.png` comes before `frame_10.png` (zero-padded names keep their order). Fails when
+/// the folder cannot be read or holds no PNG.
+///
+/// ```
+/// use atoll::io::masks::{list_masks, write_mask};
+/// let dir = tempfile::tempdir().unwrap();
+/// for name in ["f10.png", "f2.PNG", "notes.txt"] {
+///     std::fs::write(dir.path().join(name), b"").unwrap();
+/// }
+/// let names: Vec<_> = list_masks(dir.path()).unwrap().iter()
+///     .map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+/// assert_eq!(names, ["f2.PNG", "f10.png"]);
+/// ```
+pub fn list_masks(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
+    if !dir.is_dir() {
+        return Err(InputError::new(dir, InputErrorKind::NotAFolder));
+    }
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| InputError::new(dir, e))? {
+        let path = entry.map_err(|e| InputError::new(dir, e))?.path();
+        let is_png = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        if is_png && path.is_file() {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            found.push((name.unwrap_or_default(), path));
+        }
+    }
+    if found.is_empty() {
+        return Err(InputError::new(dir, InputErrorKind::NoMasks));
+    }
+    found.sort_by(|a, b| natural_cmp(&a.0, &b.0));
+    Ok(found.into_iter().map(|(_, p)| p).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_mask(w: u32, h: u32, seed: u64) -> Mask {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        Mask::new(w, h, (0..w * h).map(|_| rng.gen_bool(0.3)).collect()).unwrap()
+    }
+
+    /// A PNG of `w` × `h` from raw image data in the given layout.
+    fn encode(w: u32, h: u32, color: ColorType, depth: BitDepth, data: &[u8]) -> Vec<u8> {
+        encode_with(w, h, color, depth, data, |_| {})
+    }
+
+    fn encode_with(
+        w: u32,
+        h: u32,
+        color: ColorType,
+        depth: BitDepth,
+        data: &[u8],
+        setup: impl FnOnce(&mut png::Encoder<&mut Vec<u8>>),
+    ) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut e = png::Encoder::new(&mut out, w, h);
+        e.set_color(color);
+        e.set_depth(depth);
+        setup(&mut e);
+        let mut writer = e.write_header().unwrap();
+        writer.write_image_data(data).unwrap();
+        writer.finish().unwrap();
+        out
+    }
+
+    #[test]
+    fn round_trip_odd_sizes_deterministic() {
+        for (w, h, seed) in [(1, 1, 1), (13, 7, 2), (8, 3, 3), (641, 9, 4)] {
+            let m = random_mask(w, h, seed);
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            write_mask(&mut a, &m).unwrap();
+            write_mask(&mut b, &m).unwrap();
+            assert_eq!(a, b);
+            assert_eq!(read_mask(&a[..]).unwrap(), m, "{w}x{h}");
+        }
+        assert!(matches!(
+            write_mask(Vec::new(), &Mask::empty(0, 5)),
+            Err(MaskError::EmptyMask { .. })
+        ));
+    }
+
+    #[test]
+    fn every_layout_reads_as_non_zero_colour() {
+        // Pixels: 0 = background, then three island pixels in various guises.
+        let want = vec![false, true, true, true];
+        let gray16 = encode(
+            4,
+            1,
+            ColorType::Grayscale,
+            BitDepth::Sixteen,
+            &[0, 0, 0, 1, 1, 0, 255, 255],
+        );
+        assert_eq!(read_mask(&gray16[..]).unwrap().bits(), want);
+        // 1, 2 and 4 bit grey: 4 pixels packed in one byte or fewer.
+        let g1 = encode(4, 1, ColorType::Grayscale, BitDepth::One, &[0b0111_0000]);
+        let g2 = encode(4, 1, ColorType::Grayscale, BitDepth::Two, &[0b0001_1011]);
+        let g4 = encode(4, 1, ColorType::Grayscale, BitDepth::Four, &[0x01, 0xf3]);
+        for png in [g1, g2, g4] {
+            assert_eq!(read_mask(&png[..]).unwrap().bits(), want);
+        }
+        // Grey + alpha: alpha alone does not make island.
+        let ga = encode(
+            4,
+            1,
+            ColorType::GrayscaleAlpha,
+            BitDepth::Eight,
+            &[0, 255, 1, 0, 9, 9, 255, 255],
+        );
+        assert_eq!(read_mask(&ga[..]).unwrap().bits(), want);
+        // RGB with only blue set; RGBA16 with only the low byte of green set.
+        let rgb = encode(
+            4,
+            1,
+            ColorType::Rgb,
+            BitDepth::Eight,
+            &[0, 0, 0, 0, 0, 1, 5, 0, 0, 1, 1, 1],
+        );
+        assert_eq!(read_mask(&rgb[..]).unwrap().bits(), want);
+        let mut rgba16 = vec![0u8; 32];
+        rgba16[6] = 255; // pixel 0: alpha only
+        rgba16[8 + 3] = 1; // pixel 1: green low byte
+        rgba16[16] = 128; // pixel 2: red high byte
+        rgba16[24 + 5] = 7; // pixel 3: blue low byte
+        let png = encode(4, 1, ColorType::Rgba, BitDepth::Sixteen, &rgba16);
+        assert_eq!(read_mask(&png[..]).unwrap().bits(), want);
+        // Palette: entry 0 black, 1 white, 2 dark blue; 2-bit indices; a tRNS chunk too.
+        let palette = encode_with(
+            4,
+            1,
+            ColorType::Indexed,
+            BitDepth::Two,
+            &[0b0001_1001],
+            |e| {
+                e.set_palette(vec![0, 0, 0, 255, 255, 255, 0, 0, 40]);
+                e.set_trns(vec![0, 255, 255]);
+            },
+        );
+        assert_eq!(read_mask(&palette[..]).unwrap().bits(), want);
+    }
+
+    #[test]
+    fn corrupt_and_truncated_pngs_are_errors() {
+        let m = random_mask(200, 100, 8);
+        let mut good = Vec::new();
+        write_mask(&mut good, &m).unwrap();
+        let mut flipped = good.clone();
+        let n = flipped.len();
+        flipped[n / 2] ^= 0x55;
+        assert!(read_mask(&flipped[..]).is_err());
+        assert!(read_mask(&good[..n - 20]).is_err());
+        assert!(read_mask(&good[..30]).is_err());
+        assert!(read_mask(&b"GIF89a not a png"[..]).is_err());
+        assert!(read_mask(&[][..]).is_err());
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..500 {
+            let mut bytes = good.clone();
+            for _ in 0..rng.gen_range(1..5) {
+                let i = rng.gen_range(0..bytes.len());
+                bytes[i] = rng.gen();
+            }
+            bytes.truncate(rng.gen_range(8..=bytes.len()));
+            let _ = read_mask(&bytes[..]);
+        }
+    }
+
+    #[test]
+    fn lying_header_fails_without_allocating_it() {
+        // A valid 1×1 PNG whose IHDR is rewritten to claim 10000×10000 (with a fixed CRC).
+        let mut png = encode(1, 1, ColorType::Grayscale, BitDepth::Eight, &[255]);
+        png[16..20].copy_from_slice(&10_000u32.to_be_bytes());
+        png[20..24].copy_from_slice(&10_000u32.to_be_bytes());
+        let crc = crc32(&png[12..29]);
+        png[29..33].copy_from_slice(&crc.to_be_bytes());
+        assert!(read_mask(&png[..]).is_err());
+        png[16..20].copy_from_slice(&100_000u32.to_be_bytes());
+        png[20..24].copy_from_slice(&100_000u32.to_be_bytes());
+        let crc = crc32(&png[12..29]);
+        png[29..33].copy_from_slice(&crc.to_be_bytes());
+        assert!(matches!(
+            read_mask(&png[..]),
+            Err(MaskError::TooLarge { .. })
+        ));
+    }
+
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for &b in bytes {
+            crc ^= u32::from(b);
+            for _ in 0..8 {
+                crc = if crc & 1 == 1 {
+                    (crc >> 1) ^ 0xEDB8_8320
+                } else {
+                    crc >> 1
+                };
+            }
+        }
+        !crc
+    }
+
+    #[test]
+    fn natural_order() {
+        let mut names = vec![
+            "f10.png",
+            "f2.png",
+            "f1.png",
+            "a.png",
+            "f02.png",
+            "f_1_b.png",
+            "f_1_a.png",
+        ];
+        names.sort_by(|a, b| natural_cmp(a, b));
+        assert_eq!(
+            names,
+            [
+                "a.png",
+                "f1.png",
+                "f02.png",
+                "f2.png",
+                "f10.png",
+                "f_1_a.png",
+                "f_1_b.png"
+            ]
+        );
+        // Zero-padded names sort as plain strings do.
+        let mut padded: Vec<String> = (0..200)
+            .rev()
+            .map(|i| format!("frame_{i:04}.png"))
+            .collect();
+        let mut plain = padded.clone();
+        plain.sort();
+        padded.sort_by(|a, b| natural_cmp(a, b));
+        assert_eq!(padded, plain);
+        assert_eq!(
+            natural_cmp("x99999999999999999999999", "x100000000000000000000000"),
+            Ordering::Less
+        );
+    }
+
+    #[test]
+    fn folder_listing_and_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = list_masks(dir.path()).unwrap_err();
+        assert!(matches!(e.kind, InputErrorKind::NoMasks), "{e}");
+        assert!(matches!(
+            list_masks(&dir.path().join("nope")).unwrap_err().kind,
+            InputErrorKind::NotAFolder
+        ));
+        let masks: Vec<Mask> = (0..12).map(|i| random_mask(64, 36, i)).collect();
+        for (i, m) in masks.iter().enumerate() {
+            let path = dir.path().join(format!("frame_{}.png", i + 1));
+            write_mask(File::create(path).unwrap(), m).unwrap();
+        }
+        std::fs::create_dir(dir.path().join("sub.png")).unwrap();
+        std::fs::write(dir.path().join("frame.json"), "{}").unwrap();
+        let paths = list_masks(dir.path()).unwrap();
+        assert_eq!(paths.len(), 12);
+        for (path, m) in paths.iter().zip(&masks) {
+            assert_eq!(&read_mask_file(path).unwrap(), m);
+            assert_eq!(read_mask_size_file(path).unwrap(), (64, 36));
+        }
+        std::fs::write(dir.path().join("bad.png"), b"\x89PNG\r\n\x1a\n garbage").unwrap();
+        let e = read_mask_file(&dir.path().join("bad.png")).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("bad.png: invalid mask PNG: not a readable PNG"),
+            "{e}"
+        );
+        assert!(read_mask_size_file(&dir.path().join("bad.png")).is_err());
+    }
+
+    /// Read and write times of 150 full-HD masks. Prints only; run with
+    /// `cargo test --release --lib mask_throughput -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn mask_throughput() {
+        let dir = tempfile::tempdir().unwrap();
+        // A blobby island: a disc with a noisy rim.
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let (w, h) = (1920u32, 1080u32);
+        let bits = (0..w * h)
+            .map(|i| {
+                let (u, v) = (f64::from(i % w) - 960.0, f64::from(i / w) - 540.0);
+                u.hypot(v) < 400.0 + rng.gen_range(-3.0..3.0)
+            })
+            .collect();
+        let mask = Mask::new(w, h, bits).unwrap();
+        let t = std::time::Instant::now();
+        let mut size = 0;
+        for i in 0..150 {
+            let path = dir.path().join(format!("frame_{i:04}.png"));
+            write_mask(std::io::BufWriter::new(File::create(&path).unwrap()), &mask).unwrap();
+            size += std::fs::metadata(&path).unwrap().len();
+        }
+        let write_s = t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        for path in list_masks(dir.path()).unwrap() {
+            assert_eq!(read_mask_file(&path).unwrap().width(), w);
+        }
+        let read_s = t.elapsed().as_secs_f64();
+        println!(
+            "150 masks 1920x1080, {} KB each: write {:.1} ms/mask, read {:.1} ms/mask",
+            size / 150 / 1024,
+            write_s * 1e3 / 150.0,
+            read_s * 1e3 / 150.0
+        );
+    }
+}
