@@ -188,7 +188,7 @@ pub fn write_mask<W: Write>(w: W, mask: &Mask) -> Result<(), MaskError> {
     let mut encoder = png::Encoder::new(w, width, height);
     encoder.set_color(ColorType::Grayscale);
     encoder.set_depth(BitDepth::One);
-    encoder.set_compression(png::Compression::Best);
+    encoder.set_compression(png::Compression::Default);
     encoder.set_filter(png::FilterType::NoFilter);
     let mut writer = encoder.write_header()?;
     let row_bytes = (width as usize).div_ceil(8);
