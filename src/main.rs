@@ -22,6 +22,10 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The main job: measure a scene folder (footage/, reconstruction/, masks/).
+    Run(cli::run::RunArgs),
+    /// Measure from explicit tracking, reconstruction and masks paths.
+    Measure(cli::measure::MeasureArgs),
     /// Write a synthetic island scene (GES tracking, Pi-Long reconstruction, masks, truth).
     Synth(cli::synth::SynthArgs),
 }
@@ -40,13 +44,19 @@ fn main() -> ExitCode {
         .init();
     let ui = Ui { quiet: cli.quiet };
     let result = match cli.command {
+        Command::Run(args) => cli::run::run(args, &ui),
+        Command::Measure(args) => cli::measure::run(args, &ui),
         Command::Synth(args) => cli::synth::run(args, &ui),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("atoll: error: {err:#}");
-            ExitCode::FAILURE
+            if err.downcast_ref::<cli::UsageError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -1,1 +1,317 @@
-//! (being written)
+//! The measurement stage chain: tracked cameras + reconstruction + masks → island area.
+//!
+//! ```text
+//! Tracking ─ENU→ real camera centres ─┐
+//! Reconstruction poses ───────────────┴─align→ Sim(3) ─apply→ aligned cloud and poses
+//! aligned cloud + masks ─vote→ island points ─area→ paper estimate, robust estimate
+//! ```
+//!
+//! Pure computation: masks arrive through the [`MaskSource`] trait, so this module never touches
+//! a file. Everything is in local ENU metres at a recorded WGS 84 origin.
+
+use crate::align::{align, AlignConfig, AlignError, Alignment};
+use crate::area::{
+    paper_area, robust_area, AreaConfig, AreaError, PaperArea, PaperAreaConfig, RobustArea,
+};
+use crate::camera::{Camera, Intrinsics, Pose};
+use crate::cloud::PointCloud;
+use crate::geodesy::{Geodetic, LocalFrame};
+use crate::mask::Mask;
+use crate::vote::{FrameStats, VoteConfig, VoteCounts, VoteError, VoteRule};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Where the cameras used for back-projection come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProjectWith {
+    /// The reconstruction's own poses after the Sim(3) alignment (default): they are consistent
+    /// with the cloud, drift included.
+    #[default]
+    Reconstruction,
+    /// The true GES cameras: exact in ENU, but inconsistent with a drifting reconstruction.
+    Tracking,
+}
+
+/// Tuning of the whole measurement.
+#[derive(Debug, Clone, Default)]
+pub struct MeasureConfig {
+    /// Sim(3) alignment.
+    pub align: AlignConfig,
+    /// Back-projection voting; its `rule` decides the headline island points.
+    pub vote: VoteConfig,
+    /// The paper's grid estimate.
+    pub paper_area: PaperAreaConfig,
+    /// atoll's robust estimate.
+    pub area: AreaConfig,
+    /// ENU origin; `None` takes the mean camera latitude and longitude at height 0.
+    pub origin: Option<Geodetic>,
+    /// Which cameras project the cloud into the masks.
+    pub project_with: ProjectWith,
+}
+
+/// The real cameras of a render: what a GES tracking export gives, in geodetic terms.
+#[derive(Debug, Clone)]
+pub struct TrackedCamera {
+    /// Camera centre, WGS 84.
+    pub position: Geodetic,
+    /// Camera-to-ECEF rotation (OpenCV axes).
+    pub rotation_ecef: nalgebra::Matrix3<f64>,
+    /// Intrinsics at the render size.
+    pub intrinsics: Intrinsics,
+}
+
+/// Masks by frame index, loaded on demand so that only one sits in memory.
+pub trait MaskSource: Sync {
+    /// Number of masks.
+    fn len(&self) -> usize;
+    /// True when there are no masks.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The mask of frame `index`.
+    fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>>;
+}
+
+impl MaskSource for [Mask] {
+    fn len(&self) -> usize {
+        <[Mask]>::len(self)
+    }
+    fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
+        self.get(index)
+            .cloned()
+            .ok_or_else(|| format!("no mask for frame {index}").into())
+    }
+}
+
+/// What can go wrong while measuring.
+#[derive(Debug, thiserror::Error)]
+pub enum MeasureError {
+    /// The three inputs disagree on the number of frames.
+    #[error(
+        "frame counts disagree: tracking has {tracked}, reconstruction has {reconstructed} poses, \
+         masks folder has {masks} masks; all three must come from the same render"
+    )]
+    FrameCounts {
+        /// Frames in the tracking export.
+        tracked: usize,
+        /// Poses in the reconstruction.
+        reconstructed: usize,
+        /// Mask files.
+        masks: usize,
+    },
+    /// The reconstruction has no points.
+    #[error("the reconstruction's point cloud is empty")]
+    EmptyCloud,
+    /// Alignment failed.
+    #[error("aligning the reconstruction to the tracked cameras")]
+    Align(#[from] AlignError),
+    /// A mask could not be loaded.
+    #[error("mask of frame {frame}")]
+    Mask {
+        /// Frame index.
+        frame: usize,
+        /// Why.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// Voting failed on a frame.
+    #[error("voting on frame {frame}")]
+    Vote {
+        /// Frame index.
+        frame: usize,
+        /// Why.
+        #[source]
+        source: VoteError,
+    },
+    /// An area estimate failed.
+    #[error("estimating the area")]
+    Area(#[from] AreaError),
+}
+
+/// Wall-clock seconds per stage.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct StageTimings {
+    /// Sim(3) fit and its application to cloud and poses.
+    pub align_s: f64,
+    /// Loading masks and voting.
+    pub vote_s: f64,
+    /// Both area estimates.
+    pub area_s: f64,
+}
+
+/// Everything the measurement found.
+#[derive(Debug, Clone)]
+pub struct Measurement {
+    /// The ENU origin used.
+    pub origin: Geodetic,
+    /// The alignment of reconstruction onto tracked cameras.
+    pub alignment: Alignment,
+    /// Number of points in the reconstruction.
+    pub points_total: usize,
+    /// Island flags per point under the configured rule.
+    pub island: Vec<bool>,
+    /// Island flags per point under the paper's rule (votes ≥ 3).
+    pub island_paper: Vec<bool>,
+    /// Votes and visibility counts per point.
+    pub counts: VoteCounts,
+    /// Per-frame voting statistics.
+    pub frame_stats: Vec<FrameStats>,
+    /// The paper's grid estimate on the paper's island points: `area_paper_m2`.
+    pub paper: PaperArea,
+    /// atoll's robust estimate on atoll's island points: the headline.
+    pub robust: RobustArea,
+    /// The paper's grid estimate on atoll's island points (isolates the grid effect).
+    pub paper_grid_on_robust_votes: Option<PaperArea>,
+    /// The aligned cloud, ENU metres.
+    pub aligned_cloud: PointCloud,
+    /// The aligned reconstruction poses, ENU metres.
+    pub aligned_poses: Vec<Pose>,
+    /// Stage timings.
+    pub timings: StageTimings,
+}
+
+/// Progress callback: (stage name, steps done, steps in all).
+pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
+
+/// Measures the island.
+///
+/// `tracked` are the real cameras in frame order, `poses` and `cloud` the reconstruction in its
+/// own similarity frame, `masks` one per frame. Distances in the result are metres in local ENU at
+/// `Measurement::origin` (WGS 84).
+pub fn measure(
+    tracked: &[TrackedCamera],
+    poses: &[Pose],
+    cloud: &PointCloud,
+    masks: &dyn MaskSource,
+    config: &MeasureConfig,
+    progress: Progress<'_>,
+) -> Result<Measurement, MeasureError> {
+    if tracked.len() != poses.len() || tracked.len() != masks.len() {
+        return Err(MeasureError::FrameCounts {
+            tracked: tracked.len(),
+            reconstructed: poses.len(),
+            masks: masks.len(),
+        });
+    }
+    if cloud.is_empty() {
+        return Err(MeasureError::EmptyCloud);
+    }
+    let origin = config.origin.unwrap_or_else(|| mean_origin(tracked));
+    let frame = LocalFrame::new(origin);
+
+    let t0 = Instant::now();
+    let real_cameras: Vec<Camera> = tracked
+        .iter()
+        .map(|t| Camera {
+            intrinsics: t.intrinsics,
+            pose: Pose {
+                rotation: frame.ecef_to_enu_rotation() * t.rotation_ecef,
+                centre: frame.geodetic_to_enu(&t.position),
+            },
+        })
+        .collect();
+    let src: Vec<Vector3<f64>> = poses.iter().map(|p| p.centre).collect();
+    let dst: Vec<Vector3<f64>> = real_cameras.iter().map(|c| c.pose.centre).collect();
+    let alignment = align(&src, &dst, &config.align)?;
+    let sim = &alignment.sim3;
+    let aligned_poses: Vec<Pose> = poses.iter().map(|p| sim.apply_pose(p)).collect();
+    let aligned_cloud = PointCloud {
+        positions: cloud
+            .positions
+            .par_iter()
+            .map(|p| sim.apply_f32(p))
+            .collect(),
+        colors: cloud.colors.clone(),
+    };
+    let align_s = t0.elapsed().as_secs_f64();
+
+    let t1 = Instant::now();
+    let mut counts = VoteCounts::new(aligned_cloud.len());
+    let mut frame_stats = Vec::with_capacity(tracked.len());
+    let total = tracked.len() as u64;
+    for (i, real) in real_cameras.iter().enumerate() {
+        let mask = masks
+            .mask(i)
+            .map_err(|source| MeasureError::Mask { frame: i, source })?;
+        let pose = match config.project_with {
+            ProjectWith::Reconstruction => aligned_poses[i],
+            ProjectWith::Tracking => real.pose,
+        };
+        let camera = Camera {
+            intrinsics: real.intrinsics.scaled_to(mask.width(), mask.height()),
+            pose,
+        };
+        let stats = counts
+            .add_frame(&aligned_cloud.positions, &camera, &mask, &config.vote)
+            .map_err(|source| MeasureError::Vote { frame: i, source })?;
+        frame_stats.push(stats);
+        progress("voting", i as u64 + 1, total);
+    }
+    let island = counts.classify(&config.vote.rule);
+    let island_paper = counts.classify(&VoteRule::paper());
+    let vote_s = t1.elapsed().as_secs_f64();
+
+    let t2 = Instant::now();
+    let xy = |flags: &[bool]| -> Vec<[f64; 2]> {
+        aligned_cloud
+            .positions
+            .iter()
+            .zip(flags)
+            .filter(|(_, f)| **f)
+            .map(|(p, _)| [f64::from(p[0]), f64::from(p[1])])
+            .collect()
+    };
+    let island_xy = xy(&island);
+    let paper_xy = xy(&island_paper);
+    let paper = paper_area(&paper_xy, &config.paper_area)?;
+    let robust = robust_area(&island_xy, &config.area)?;
+    let paper_grid_on_robust_votes = paper_area(&island_xy, &config.paper_area).ok();
+    let area_s = t2.elapsed().as_secs_f64();
+
+    Ok(Measurement {
+        origin,
+        alignment,
+        points_total: aligned_cloud.len(),
+        island,
+        island_paper,
+        counts,
+        frame_stats,
+        paper,
+        robust,
+        paper_grid_on_robust_votes,
+        aligned_cloud,
+        aligned_poses,
+        timings: StageTimings {
+            align_s,
+            vote_s,
+            area_s,
+        },
+    })
+}
+
+/// Mean camera latitude and longitude at height 0: the default ENU origin.
+pub fn mean_origin(tracked: &[TrackedCamera]) -> Geodetic {
+    // Average unit vectors rather than angles so that the antimeridian is handled.
+    let mut sum = Vector3::zeros();
+    for t in tracked {
+        let (lat, lon) = (
+            t.position.latitude_deg.to_radians(),
+            t.position.longitude_deg.to_radians(),
+        );
+        sum += Vector3::new(lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin());
+    }
+    if sum.norm() == 0.0 {
+        return Geodetic {
+            latitude_deg: 0.0,
+            longitude_deg: 0.0,
+            height_m: 0.0,
+        };
+    }
+    let n = sum.normalize();
+    Geodetic {
+        latitude_deg: n.z.asin().to_degrees(),
+        longitude_deg: n.y.atan2(n.x).to_degrees(),
+        height_m: 0.0,
+    }
+}

@@ -1,1 +1,279 @@
-//! (being written)
+//! `report.json`: the measurement report, described by `schemas/report.schema.json`.
+//!
+//! The report is spec-shaped: [`Report`] mirrors the JSON field for field, and is built from a
+//! [`Measurement`] plus what the caller knows of the inputs. Areas are m² in local ENU (planar,
+//! horizontal), lengths metres.
+
+use crate::measure::{Measurement, StageTimings};
+use crate::vote::{VoteConfig, VoteRule, ZBufferCell};
+use serde::Serialize;
+use std::io::{self, Write};
+
+/// The version of atoll that wrote a report.
+pub const ATOLL_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// One input file or folder.
+#[derive(Debug, Clone, Serialize)]
+pub struct InputInfo {
+    /// The path as given.
+    pub path: String,
+    /// Total size in bytes.
+    pub bytes: u64,
+    /// Number of files (1 for a file).
+    pub files: u64,
+}
+
+/// The inputs of a measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct Inputs {
+    /// GES tracking JSON.
+    pub tracking: InputInfo,
+    /// Pi-Long reconstruction folder.
+    pub reconstruction: InputInfo,
+    /// Mask folder.
+    pub masks: InputInfo,
+}
+
+/// The ENU origin.
+#[derive(Debug, Clone, Serialize)]
+pub struct OriginReport {
+    /// Degrees north, WGS 84.
+    pub latitude: f64,
+    /// Degrees east, WGS 84.
+    pub longitude: f64,
+    /// Metres above the WGS 84 ellipsoid.
+    pub height_m: f64,
+    /// The local frame's definition.
+    pub frame: &'static str,
+}
+
+/// The Sim(3) alignment.
+#[derive(Debug, Clone, Serialize)]
+pub struct AlignmentReport {
+    /// Reconstruction units → metres.
+    pub scale: f64,
+    /// Row-major 3×3 rotation, reconstruction axes → ENU.
+    pub rotation: [[f64; 3]; 3],
+    /// ENU metres.
+    pub translation: [f64; 3],
+    /// Root mean square camera-centre residual over the frames used, metres.
+    pub rmse_m: f64,
+    /// Largest residual over the frames used, metres.
+    pub max_residual_m: f64,
+    /// Residual per frame (all frames), metres.
+    pub residuals_m: Vec<f64>,
+    /// Frame indices used in the final fit.
+    pub frames_used: Vec<usize>,
+    /// Frame indices dropped as outliers.
+    pub frames_dropped: Vec<usize>,
+    /// True when the real camera centres lie in a plane (a constant-altitude orbit).
+    pub coplanar: bool,
+}
+
+/// How island points were chosen.
+#[derive(Debug, Clone, Serialize)]
+pub struct SegmentationReport {
+    /// Points in the reconstruction.
+    pub points_total: usize,
+    /// Island points under the configured rule.
+    pub points_island: usize,
+    /// Island points under the paper's rule (votes ≥ 3).
+    pub points_island_paper: usize,
+    /// `visibility` (atoll's default) or `min_votes` (the paper's).
+    pub rule: &'static str,
+    /// Minimum votes.
+    pub min_votes: u16,
+    /// Minimum fraction of the views that see a point which must mark it (visibility rule).
+    pub min_fraction: Option<f64>,
+    /// Z-buffer depth tolerance, metres.
+    pub depth_tolerance_m: f64,
+    /// Points nearer than this to a camera are culled, metres.
+    pub min_depth_m: f64,
+    /// `auto` or the fixed z-buffer cell side in pixels.
+    pub zbuffer: String,
+    /// Mean z-buffer cell side used over the frames, pixels.
+    pub zbuffer_cell_px_mean: f64,
+}
+
+/// atoll's robust estimate.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustReport {
+    /// Method name.
+    pub method: &'static str,
+    /// Density grid cell side, metres.
+    pub cell_size_m: f64,
+    /// Mean points per full land cell.
+    pub points_per_cell: f64,
+    /// Confidence level of `area_interval_m2`.
+    pub confidence: f64,
+}
+
+/// Other estimates, to see what each stage contributes.
+#[derive(Debug, Clone, Serialize)]
+pub struct EstimatesReport {
+    /// The paper's grid rule on atoll's island points, m².
+    pub paper_grid_on_atoll_points_m2: Option<f64>,
+}
+
+/// Seconds per stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimingsReport {
+    /// Reading inputs.
+    pub read: f64,
+    /// Alignment.
+    pub align: f64,
+    /// Loading masks and voting.
+    pub vote: f64,
+    /// Area estimates.
+    pub area: f64,
+    /// The whole command.
+    pub total: f64,
+}
+
+/// `report.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// The atoll version that wrote this report.
+    pub atoll_version: &'static str,
+    /// Island name, when known.
+    pub name: Option<String>,
+    /// Headline: atoll's robust planar area, m².
+    pub area_m2: f64,
+    /// Sampling interval of `area_m2`, m².
+    pub area_interval_m2: [f64; 2],
+    /// The paper's estimate exactly as published (votes ≥ 3, s = max(2·d_avg, 0.05 m)), m².
+    pub area_paper_m2: f64,
+    /// The paper's cell size s, metres.
+    pub cell_size_m: f64,
+    /// Mean 2-D nearest-neighbour spacing of the paper's island points, metres.
+    pub mean_spacing_m: f64,
+    /// Occupied cells of the paper's grid.
+    pub paper_occupied_cells: u64,
+    /// atoll's estimate in detail.
+    pub robust: RobustReport,
+    /// Other estimates.
+    pub estimates: EstimatesReport,
+    /// The Sim(3) alignment.
+    pub alignment: AlignmentReport,
+    /// The voting.
+    pub segmentation: SegmentationReport,
+    /// ENU origin.
+    pub origin: OriginReport,
+    /// Seconds per stage.
+    pub timings_s: TimingsReport,
+    /// Input paths and sizes.
+    pub inputs: Inputs,
+}
+
+impl Report {
+    /// Builds the report of a measurement. `read_s` and `total_s` are the caller's timings.
+    pub fn new(
+        m: &Measurement,
+        vote: &VoteConfig,
+        inputs: Inputs,
+        name: Option<String>,
+        read_s: f64,
+        total_s: f64,
+    ) -> Report {
+        let a = &m.alignment;
+        let r = &a.sim3.rotation;
+        let (rule, min_votes, min_fraction) = match vote.rule {
+            VoteRule::MinVotes { min_votes } => ("min_votes", min_votes, None),
+            VoteRule::Visibility {
+                min_fraction,
+                min_votes,
+            } => ("visibility", min_votes, Some(min_fraction)),
+        };
+        let zbuffer = match vote.zbuffer {
+            ZBufferCell::Fixed(px) => px.to_string(),
+            ZBufferCell::Auto { .. } => "auto".to_string(),
+        };
+        let zmean = if m.frame_stats.is_empty() {
+            0.0
+        } else {
+            m.frame_stats
+                .iter()
+                .map(|s| f64::from(s.zbuffer_cell_px))
+                .sum::<f64>()
+                / m.frame_stats.len() as f64
+        };
+        let StageTimings {
+            align_s,
+            vote_s,
+            area_s,
+        } = m.timings;
+        Report {
+            atoll_version: ATOLL_VERSION,
+            name,
+            area_m2: m.robust.area_m2,
+            area_interval_m2: m.robust.interval_m2,
+            area_paper_m2: m.paper.area_m2,
+            cell_size_m: m.paper.cell_size_m,
+            mean_spacing_m: m.paper.mean_spacing_m,
+            paper_occupied_cells: m.paper.occupied_cells,
+            robust: RobustReport {
+                method: "density-normalised count",
+                cell_size_m: m.robust.cell_size_m,
+                points_per_cell: m.robust.points_per_cell,
+                confidence: m.robust.confidence,
+            },
+            estimates: EstimatesReport {
+                paper_grid_on_atoll_points_m2: m
+                    .paper_grid_on_robust_votes
+                    .as_ref()
+                    .map(|p| p.area_m2),
+            },
+            alignment: AlignmentReport {
+                scale: a.sim3.scale,
+                rotation: [
+                    [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+                    [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+                    [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+                ],
+                translation: [
+                    a.sim3.translation.x,
+                    a.sim3.translation.y,
+                    a.sim3.translation.z,
+                ],
+                rmse_m: a.rmse_m,
+                max_residual_m: a.max_residual_m,
+                residuals_m: a.residuals_m.clone(),
+                frames_used: a.frames_used.clone(),
+                frames_dropped: a.frames_dropped.clone(),
+                coplanar: a.conditioning.coplanar,
+            },
+            segmentation: SegmentationReport {
+                points_total: m.points_total,
+                points_island: m.island.iter().filter(|b| **b).count(),
+                points_island_paper: m.island_paper.iter().filter(|b| **b).count(),
+                rule,
+                min_votes,
+                min_fraction,
+                depth_tolerance_m: vote.depth_tolerance_m,
+                min_depth_m: vote.min_depth_m,
+                zbuffer,
+                zbuffer_cell_px_mean: zmean,
+            },
+            origin: OriginReport {
+                latitude: m.origin.latitude_deg,
+                longitude: m.origin.longitude_deg,
+                height_m: m.origin.height_m,
+                frame: "local East-North-Up tangent to WGS 84 at the origin, metres",
+            },
+            timings_s: TimingsReport {
+                read: read_s,
+                align: align_s,
+                vote: vote_s,
+                area: area_s,
+                total: total_s,
+            },
+            inputs,
+        }
+    }
+}
+
+/// Writes a report as pretty JSON.
+pub fn write_report<W: Write>(mut w: W, report: &Report) -> io::Result<()> {
+    serde_json::to_writer_pretty(&mut w, report)?;
+    w.write_all(b"\n")
+}

@@ -1,0 +1,318 @@
+//! `atoll measure`: tracking JSON + Pi-Long folder + masks folder → report.json.
+
+use super::ui::Ui;
+use super::UsageError;
+use anyhow::{Context, Result};
+use atoll::align::AlignConfig;
+use atoll::area::{AreaConfig, PaperAreaConfig};
+use atoll::geodesy::Geodetic;
+use atoll::io::report::{write_report, InputInfo, Inputs, Report};
+use atoll::io::{ges, masks, output::StagedOutput, pilong};
+use atoll::mask::Mask;
+use atoll::measure::{measure, MaskSource, MeasureConfig, ProjectWith, TrackedCamera};
+use atoll::vote::{VoteConfig, VoteRule, ZBufferCell};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `atoll measure`.
+#[derive(Debug, clap::Args)]
+pub struct MeasureArgs {
+    /// Google Earth Studio 3D camera tracking export (JSON, Global coordinate space).
+    #[arg(long, value_name = "FILE")]
+    pub tracking: PathBuf,
+    /// Pi-Long / VGGT-Long output folder (camera_poses.txt, pcd/combined_pcd.ply).
+    #[arg(long, value_name = "DIR")]
+    pub reconstruction: PathBuf,
+    /// Folder of island masks, one PNG per frame, in name order.
+    #[arg(long, value_name = "DIR")]
+    pub masks: PathBuf,
+    /// Output folder (created when missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub options: MeasureOptions,
+}
+
+/// Which island rule decides the headline points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RuleArg {
+    /// Island when at least --min-fraction of the views that see a point mark it (default).
+    Visibility,
+    /// The paper's rule: island when at least --min-votes views mark it.
+    Paper,
+}
+
+/// Which cameras project the cloud into the masks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProjectArg {
+    /// The aligned reconstruction poses (consistent with the cloud).
+    Reconstruction,
+    /// The GES tracked cameras.
+    Tracking,
+}
+
+/// Tuning shared by `measure` and `run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct MeasureOptions {
+    /// Island rule for the headline area.
+    #[arg(long, value_enum, default_value_t = RuleArg::Visibility)]
+    pub rule: RuleArg,
+    /// Minimum number of views whose mask marks a point.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub min_votes: u16,
+    /// Visibility rule: minimum fraction of the views that see a point that must mark it.
+    #[arg(long, default_value_t = 0.5, value_name = "F")]
+    pub min_fraction: f64,
+    /// Z-buffer depth tolerance, metres.
+    #[arg(long, default_value_t = 2.0, value_name = "M")]
+    pub depth_tolerance: f64,
+    /// Points nearer than this to a camera are culled, metres.
+    #[arg(long, default_value_t = 0.1, value_name = "M")]
+    pub min_depth: f64,
+    /// Z-buffer cell side in pixels, or `auto` (1 is the paper's per-pixel z-buffer).
+    #[arg(long, default_value = "auto", value_name = "PX|auto")]
+    pub zbuffer_cell: String,
+    /// Cameras used to project the cloud into the masks.
+    #[arg(long, value_enum, default_value_t = ProjectArg::Reconstruction)]
+    pub project_with: ProjectArg,
+    /// Fit the Sim(3) on all frames, without dropping outlying frames.
+    #[arg(long)]
+    pub no_robust_align: bool,
+    /// Robust alignment: drop frames whose residual exceeds the median by this many MADs.
+    #[arg(long, value_name = "K")]
+    pub outlier_mads: Option<f64>,
+    /// ENU origin as LAT,LON in degrees (default: mean camera position).
+    #[arg(long, value_name = "LAT,LON", allow_hyphen_values = true)]
+    pub origin: Option<String>,
+    /// Robust area: expected points in a full density cell.
+    #[arg(long, value_name = "N")]
+    pub points_per_cell: Option<f64>,
+    /// Robust area: bootstrap replicates for the interval.
+    #[arg(long, value_name = "N")]
+    pub bootstrap: Option<usize>,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub seed: u64,
+}
+
+impl MeasureOptions {
+    /// Checks the options and turns them into the library's configuration.
+    pub fn to_config(&self) -> Result<MeasureConfig, UsageError> {
+        let positive = |v: f64, name: &str| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(UsageError(format!(
+                    "--{name} must be a non-negative number, got {v}"
+                )))
+            }
+        };
+        let depth_tolerance_m = positive(self.depth_tolerance, "depth-tolerance")?;
+        let min_depth_m = positive(self.min_depth, "min-depth")?;
+        if !(0.0..=1.0).contains(&self.min_fraction) {
+            return Err(UsageError(format!(
+                "--min-fraction must be in [0, 1], got {}",
+                self.min_fraction
+            )));
+        }
+        let zbuffer = match self.zbuffer_cell.as_str() {
+            "auto" => VoteConfig::default().zbuffer,
+            s => match s.parse::<u32>() {
+                Ok(px) if (1..=256).contains(&px) => ZBufferCell::Fixed(px),
+                _ => {
+                    return Err(UsageError(format!(
+                        "--zbuffer-cell must be auto or 1..256 pixels, got {s:?}"
+                    )))
+                }
+            },
+        };
+        let rule = match self.rule {
+            RuleArg::Paper => VoteRule::MinVotes {
+                min_votes: self.min_votes,
+            },
+            RuleArg::Visibility => VoteRule::Visibility {
+                min_fraction: self.min_fraction,
+                min_votes: self.min_votes,
+            },
+        };
+        let mut align = AlignConfig {
+            robust: !self.no_robust_align,
+            ..AlignConfig::default()
+        };
+        if let Some(k) = self.outlier_mads {
+            align.outlier_mads = positive(k, "outlier-mads")?;
+        }
+        let mut area = AreaConfig {
+            seed: self.seed,
+            ..AreaConfig::default()
+        };
+        if let Some(n) = self.points_per_cell {
+            if !(n.is_finite() && n >= 1.0) {
+                return Err(UsageError(format!(
+                    "--points-per-cell must be at least 1, got {n}"
+                )));
+            }
+            area.target_points_per_cell = n;
+        }
+        if let Some(n) = self.bootstrap {
+            area.bootstrap_replicates = n;
+        }
+        let origin = self.origin.as_deref().map(parse_origin).transpose()?;
+        Ok(MeasureConfig {
+            align,
+            vote: VoteConfig {
+                min_depth_m,
+                depth_tolerance_m,
+                zbuffer,
+                rule,
+                ..VoteConfig::default()
+            },
+            paper_area: PaperAreaConfig::default(),
+            area,
+            origin,
+            project_with: match self.project_with {
+                ProjectArg::Reconstruction => ProjectWith::Reconstruction,
+                ProjectArg::Tracking => ProjectWith::Tracking,
+            },
+        })
+    }
+}
+
+fn parse_origin(s: &str) -> Result<Geodetic, UsageError> {
+    let bad = || UsageError(format!("--origin must be LAT,LON in degrees, got {s:?}"));
+    let (lat, lon) = s.split_once(',').ok_or_else(bad)?;
+    let latitude_deg: f64 = lat.trim().parse().map_err(|_| bad())?;
+    let longitude_deg: f64 = lon.trim().parse().map_err(|_| bad())?;
+    if !(-90.0..=90.0).contains(&latitude_deg) || !(-180.0..=180.0).contains(&longitude_deg) {
+        return Err(bad());
+    }
+    Ok(Geodetic {
+        latitude_deg,
+        longitude_deg,
+        height_m: 0.0,
+    })
+}
+
+/// Masks read from files on demand.
+struct MaskFiles(Vec<PathBuf>);
+
+impl MaskSource for MaskFiles {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
+        let path = self
+            .0
+            .get(index)
+            .ok_or_else(|| format!("no mask for frame {index}"))?;
+        Ok(masks::read_mask_file(path)?)
+    }
+}
+
+/// The paths of one measurement.
+pub struct MeasurePaths<'a> {
+    /// Tracking JSON.
+    pub tracking: &'a Path,
+    /// Reconstruction folder.
+    pub reconstruction: &'a Path,
+    /// Masks folder.
+    pub masks: &'a Path,
+    /// Output folder.
+    pub out: &'a Path,
+    /// Island name for the report.
+    pub name: Option<String>,
+}
+
+/// Runs `atoll measure`.
+pub fn run(args: MeasureArgs, ui: &Ui) -> Result<()> {
+    let config = args.options.to_config()?;
+    let paths = MeasurePaths {
+        tracking: &args.tracking,
+        reconstruction: &args.reconstruction,
+        masks: &args.masks,
+        out: &args.out,
+        name: None,
+    };
+    measure_to(&paths, &config, ui)
+}
+
+/// Reads, measures and writes the report of one scene.
+pub fn measure_to(paths: &MeasurePaths<'_>, config: &MeasureConfig, ui: &Ui) -> Result<()> {
+    let start = Instant::now();
+    let mut output = StagedOutput::create(paths.out).context("creating the output folder")?;
+    let tracking = ges::read_tracking_file(paths.tracking)?;
+    let reconstruction = pilong::read_reconstruction_dir(paths.reconstruction)?;
+    let mask_paths = masks::list_masks(paths.masks)?;
+    let read_s = start.elapsed().as_secs_f64();
+    let tracked: Vec<TrackedCamera> = tracking
+        .frames
+        .iter()
+        .enumerate()
+        .map(|(i, f)| TrackedCamera {
+            position: f.coordinate,
+            rotation_ecef: f.camera_to_ecef(),
+            intrinsics: tracking.intrinsics(i),
+        })
+        .collect();
+    let bar = ui.progress(tracked.len() as u64, "voting");
+    let progress = |_: &str, done: u64, _: u64| bar.set_position(done);
+    let masks_source = MaskFiles(mask_paths.clone());
+    let m = measure(
+        &tracked,
+        &reconstruction.poses,
+        &reconstruction.cloud,
+        &masks_source,
+        config,
+        &progress,
+    )
+    .with_context(|| format!("measuring {}", paths.reconstruction.display()))?;
+    bar.finish_and_clear();
+    let inputs = Inputs {
+        tracking: input_info(paths.tracking, &[paths.tracking.to_path_buf()]),
+        reconstruction: input_info(
+            paths.reconstruction,
+            &reconstruction_files(paths.reconstruction),
+        ),
+        masks: input_info(paths.masks, &mask_paths),
+    };
+    let report = Report::new(
+        &m,
+        &config.vote,
+        inputs,
+        paths.name.clone(),
+        read_s,
+        start.elapsed().as_secs_f64(),
+    );
+    output.write("report.json", |w| write_report(w, &report))?;
+    output.commit()?;
+    ui.say(&format!(
+        "area {:.0} m² (95% interval {:.0}–{:.0}); paper's rule {:.0} m²; alignment RMSE {:.2} m; report in {}",
+        report.area_m2,
+        report.area_interval_m2[0],
+        report.area_interval_m2[1],
+        report.area_paper_m2,
+        report.alignment.rmse_m,
+        paths.out.join("report.json").display()
+    ));
+    Ok(())
+}
+
+fn reconstruction_files(dir: &Path) -> Vec<PathBuf> {
+    ["camera_poses.txt", "pcd/combined_pcd.ply", "intrinsic.txt"]
+        .iter()
+        .map(|f| dir.join(f))
+        .filter(|p| p.is_file())
+        .collect()
+}
+
+fn input_info(path: &Path, files: &[PathBuf]) -> InputInfo {
+    InputInfo {
+        path: path.display().to_string(),
+        bytes: files
+            .iter()
+            .filter_map(|f| std::fs::metadata(f).ok())
+            .map(|m| m.len())
+            .sum(),
+        files: files.len() as u64,
+    }
+}

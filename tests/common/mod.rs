@@ -1,0 +1,104 @@
+//! A small harness that drives the real `atoll` binary, with a temporary folder per test.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A test's own temporary folder and the binary under test.
+pub struct Harness {
+    dir: tempfile::TempDir,
+}
+
+/// What one run of the binary did.
+pub struct Run {
+    /// The process output.
+    pub output: Output,
+}
+
+impl Run {
+    /// The exit code (-1 when killed by a signal).
+    pub fn code(&self) -> i32 {
+        self.output.status.code().unwrap_or(-1)
+    }
+
+    /// Standard error as text.
+    pub fn stderr(&self) -> String {
+        String::from_utf8_lossy(&self.output.stderr).into_owned()
+    }
+
+    /// Standard output as text.
+    pub fn stdout(&self) -> String {
+        String::from_utf8_lossy(&self.output.stdout).into_owned()
+    }
+
+    /// Panics with the process's stderr unless it exited 0.
+    pub fn success(self) -> Run {
+        assert_eq!(self.code(), 0, "atoll failed:\n{}", self.stderr());
+        self
+    }
+}
+
+impl Harness {
+    /// A fresh temporary folder.
+    pub fn new() -> Harness {
+        Harness {
+            dir: tempfile::tempdir().expect("temporary folder"),
+        }
+    }
+
+    /// A path inside the temporary folder.
+    pub fn path(&self, rel: &str) -> PathBuf {
+        self.dir.path().join(rel)
+    }
+
+    /// The temporary folder.
+    pub fn root(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// Runs `atoll ARGS` in the temporary folder.
+    pub fn atoll<I, S>(&self, args: I) -> Run
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<std::ffi::OsStr>,
+    {
+        let output = Command::new(env!("CARGO_BIN_EXE_atoll"))
+            .args(args)
+            .current_dir(self.dir.path())
+            .env_remove("ATOLL_LOG")
+            .output()
+            .expect("the atoll binary runs");
+        Run { output }
+    }
+}
+
+/// The repository's root (for committed fixtures such as samples/).
+pub fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Reads a JSON file.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Every file below `dir`, relative, sorted.
+pub fn files_below(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        if let Ok(entries) = std::fs::read_dir(&d) {
+            for e in entries.flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if let Ok(rel) = p.strip_prefix(dir) {
+                    out.push(rel.display().to_string());
+                }
+            }
+        }
+    }
+    out.sort();
+    out
+}
