@@ -407,7 +407,11 @@ fn errors_on_mismatch_and_bad_config() {
 #[ignore]
 fn throughput() {
     let mut rng = ChaCha8Rng::seed_from_u64(14);
-    let n = 4_000_000;
+    // ATOLL_BENCH_POINTS overrides the cloud size (a small cloud shows the compute-bound rate).
+    let n = std::env::var("ATOLL_BENCH_POINTS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(4_000_000);
     let shuffled = random_cloud(&mut rng, n);
     // Reconstructions come out in image order, so neighbours in the list are near in space:
     // also time the cloud sorted along a 2 m grid (rows of cells, cells in row order).
@@ -422,7 +426,7 @@ fn throughput() {
         ("sorted", &sorted, VoteConfig::paper()),
     ] {
         let mut c = VoteCounts::new(n);
-        let frames = 8;
+        let frames = (32_000_000 / n).clamp(8, 400);
         let t = std::time::Instant::now();
         let mut s = FrameStats::default();
         for f in 0..frames {
