@@ -1,0 +1,128 @@
+//! Poisson bootstrap on cell counts: fast Poisson draws and percentile intervals.
+//!
+//! Weighting every point by an independent Poisson(1) draw is the Poisson bootstrap; the weights
+//! of the `n` points of a cell sum to a Poisson(`n`) draw, so resampling cell counts is the same
+//! bootstrap at a cost per cell instead of per point.
+
+use rand::Rng;
+use rand_distr::{Distribution, Poisson};
+
+/// Counts up to this use a cumulative table (exact inversion); larger ones `rand_distr`.
+const TABLE_MAX_MEAN: usize = 256;
+
+/// Draws Poisson(`n`) for integer means `n`.
+#[derive(Debug, Clone)]
+pub(super) struct PoissonCounts {
+    /// `cdf[n][k] = P(X ≤ k)` for `X ~ Poisson(n)`, up to where the tail is below 1e-16.
+    cdf: Vec<Vec<f64>>,
+}
+
+impl PoissonCounts {
+    /// Tables for means `0..=max_mean.min(TABLE_MAX_MEAN)`.
+    pub fn new(max_mean: u32) -> PoissonCounts {
+        let top = (max_mean as usize).min(TABLE_MAX_MEAN);
+        let cdf = (0..=top)
+            .map(|n| {
+                let mean = n as f64;
+                let mut pmf = (-mean).exp();
+                let mut acc = pmf;
+                let mut table = vec![acc];
+                let mut k = 0.0;
+                while 1.0 - acc > 1e-16 && (k < mean || pmf > 1e-300) {
+                    k += 1.0;
+                    pmf *= mean / k;
+                    acc += pmf;
+                    table.push(acc);
+                }
+                table
+            })
+            .collect();
+        PoissonCounts { cdf }
+    }
+
+    /// One Poisson(`n`) draw.
+    pub fn sample<R: Rng>(&self, n: u32, rng: &mut R) -> u32 {
+        if n == 0 {
+            return 0;
+        }
+        match self.cdf.get(n as usize) {
+            Some(table) => {
+                let u: f64 = rng.gen();
+                (table.partition_point(|&c| c <= u) as u32).min(table.len() as u32 - 1)
+            }
+            None => match Poisson::new(f64::from(n)) {
+                Ok(d) => d.sample(rng).min(f64::from(u32::MAX)) as u32,
+                Err(_) => n,
+            },
+        }
+    }
+}
+
+/// The `[lo, hi]` central percentile interval at `confidence` of `values` (sorted in place),
+/// with linear interpolation between order statistics. `None` for no values.
+pub(super) fn percentile_interval(values: &mut [f64], confidence: f64) -> Option<[f64; 2]> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_unstable_by(f64::total_cmp);
+    let tail = (1.0 - confidence) / 2.0;
+    let at = |q: f64| {
+        let h = q * (values.len() - 1) as f64;
+        let lo = h.floor() as usize;
+        let hi = (lo + 1).min(values.len() - 1);
+        values[lo] + (h - lo as f64) * (values[hi] - values[lo])
+    };
+    Some([at(tail), at(1.0 - tail)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn draws_have_poisson_mean_and_variance() {
+        let table = PoissonCounts::new(300);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for n in [1u32, 3, 20, 100, 256, 300] {
+            let draws: Vec<f64> = (0..40_000)
+                .map(|_| f64::from(table.sample(n, &mut rng)))
+                .collect();
+            let mean = draws.iter().sum::<f64>() / draws.len() as f64;
+            let var = draws.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / draws.len() as f64;
+            let nf = f64::from(n);
+            // Standard error of the mean is sqrt(n / 40000); allow 5 of them.
+            assert!(
+                (mean - nf).abs() < 5.0 * (nf / 40_000.0).sqrt(),
+                "n={n}: mean {mean}"
+            );
+            assert!((var / nf - 1.0).abs() < 0.05, "n={n}: variance {var}");
+        }
+        assert_eq!(table.sample(0, &mut rng), 0);
+    }
+
+    #[test]
+    fn zero_probability_matches_exp_minus_n() {
+        let table = PoissonCounts::new(2);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let zeros = (0..100_000)
+            .filter(|_| table.sample(1, &mut rng) == 0)
+            .count();
+        let p = zeros as f64 / 100_000.0;
+        assert!((p - (-1f64).exp()).abs() < 0.006, "{p}");
+    }
+
+    #[test]
+    fn percentiles_interpolate_order_statistics() {
+        let mut v: Vec<f64> = (0..=100).rev().map(f64::from).collect();
+        let [lo, hi] = percentile_interval(&mut v, 0.9).unwrap();
+        assert!(
+            (lo - 5.0).abs() < 1e-9 && (hi - 95.0).abs() < 1e-9,
+            "{lo} {hi}"
+        );
+        let mut w = vec![2.0, 1.0];
+        assert_eq!(percentile_interval(&mut w, 0.5), Some([1.25, 1.75]));
+        assert_eq!(percentile_interval(&mut [], 0.9), None);
+    }
+}
