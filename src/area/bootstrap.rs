@@ -58,9 +58,19 @@ impl PoissonCounts {
     }
 }
 
-/// The `[lo, hi]` central percentile interval at `confidence` of `values` (sorted in place),
-/// with linear interpolation between order statistics. `None` for no values.
-pub(super) fn percentile_interval(values: &mut [f64], confidence: f64) -> Option<[f64; 2]> {
+/// The central percentile interval at `confidence` of `values` (sorted in place), moved so that
+/// the replicates' median sits on `estimate`: `[estimate − (median − q_lo), estimate + (q_hi −
+/// median)]`, with linear interpolation between order statistics. `None` for no values.
+///
+/// Why moved: resampling counts that are already noisy shifts the replicates of the robust area
+/// slightly (measured: up by about a third of the interval's half-width near coasts under density
+/// gradients) while the estimator itself is unbiased there, so the bootstrap is used for the
+/// spread and shape of the error only.
+pub(super) fn centred_percentile_interval(
+    values: &mut [f64],
+    confidence: f64,
+    estimate: f64,
+) -> Option<[f64; 2]> {
     if values.is_empty() {
         return None;
     }
@@ -72,7 +82,11 @@ pub(super) fn percentile_interval(values: &mut [f64], confidence: f64) -> Option
         let hi = (lo + 1).min(values.len() - 1);
         values[lo] + (h - lo as f64) * (values[hi] - values[lo])
     };
-    Some([at(tail), at(1.0 - tail)])
+    let median = at(0.5);
+    Some([
+        estimate - (median - at(tail)),
+        estimate + (at(1.0 - tail) - median),
+    ])
 }
 
 #[cfg(test)]
@@ -114,15 +128,19 @@ mod tests {
     }
 
     #[test]
-    fn percentiles_interpolate_order_statistics() {
+    fn percentiles_interpolate_order_statistics_around_the_estimate() {
         let mut v: Vec<f64> = (0..=100).rev().map(f64::from).collect();
-        let [lo, hi] = percentile_interval(&mut v, 0.9).unwrap();
+        let [lo, hi] = centred_percentile_interval(&mut v, 0.9, 50.0).unwrap();
         assert!(
             (lo - 5.0).abs() < 1e-9 && (hi - 95.0).abs() < 1e-9,
             "{lo} {hi}"
         );
-        let mut w = vec![2.0, 1.0];
-        assert_eq!(percentile_interval(&mut w, 0.5), Some([1.25, 1.75]));
-        assert_eq!(percentile_interval(&mut [], 0.9), None);
+        // Skewed replicates keep their shape around a different estimate.
+        let mut w = vec![4.0, 1.0, 2.0];
+        assert_eq!(
+            centred_percentile_interval(&mut w, 0.5, 10.0),
+            Some([9.5, 11.0])
+        );
+        assert_eq!(centred_percentile_interval(&mut [], 0.9, 1.0), None);
     }
 }

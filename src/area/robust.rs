@@ -38,11 +38,13 @@
 //! than about two cells are partly counted as land.
 //!
 //! The interval is a Poisson bootstrap: each cell's count is redrawn as Poisson(`n_c`) (every
-//! point weighted Poisson(1)), `λ̂` and the area recomputed, and the percentile interval taken.
-//! It is the sampling uncertainty of the point cloud only; segmentation and alignment (scale)
+//! point weighted Poisson(1)), `λ̂` and the area recomputed, and the percentile interval of the
+//! replicates taken, moved so their median sits on the estimate (resampling already-noisy counts
+//! shifts the replicates a little where the estimator itself is unbiased). It is the sampling
+//! uncertainty of the point cloud only; segmentation and alignment (scale)
 //! errors are not in it.
 
-use super::bootstrap::{percentile_interval, PoissonCounts};
+use super::bootstrap::{centred_percentile_interval, PoissonCounts};
 use super::density::{expected_counts, interior_mask, Expectation, Layout, Scratch};
 use super::{checked_extent, mean_nn_spacing_m, AreaError, DensityGrid};
 use rand::SeedableRng;
@@ -126,7 +128,8 @@ impl AreaConfig {
 pub struct RobustArea {
     /// Land area, square metres.
     pub area_m2: f64,
-    /// Poisson-bootstrap percentile interval of the area at `confidence`, square metres
+    /// Poisson-bootstrap percentile interval of the area at `confidence`, centred on the
+    /// estimate by the replicates' median, square metres
     /// (sampling uncertainty only).
     pub interval_m2: [f64; 2],
     /// Coverage of `interval_m2`.
@@ -276,7 +279,7 @@ fn bootstrap_interval(
             },
         )
         .collect();
-    percentile_interval(&mut areas, config.confidence)
+    centred_percentile_interval(&mut areas, config.confidence, grid.area_m2())
 }
 
 #[cfg(test)]
