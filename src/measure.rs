@@ -34,7 +34,7 @@ pub enum ProjectWith {
 }
 
 /// Tuning of the whole measurement.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct MeasureConfig {
     /// Sim(3) alignment.
     pub align: AlignConfig,
@@ -48,6 +48,34 @@ pub struct MeasureConfig {
     pub origin: Option<Geodetic>,
     /// Which cameras project the cloud into the masks.
     pub project_with: ProjectWith,
+    /// Also vote with the paper's own settings (per-pixel z-buffer, fixed tolerance, votes ≥ 3)
+    /// for `area_paper_m2`. Costs a second projection of the cloud per frame. Default true.
+    pub paper_pass: bool,
+}
+
+impl Default for MeasureConfig {
+    fn default() -> MeasureConfig {
+        MeasureConfig {
+            align: AlignConfig::default(),
+            vote: VoteConfig::default(),
+            paper_area: PaperAreaConfig::default(),
+            area: AreaConfig::default(),
+            origin: None,
+            project_with: ProjectWith::default(),
+            paper_pass: true,
+        }
+    }
+}
+
+impl MeasureConfig {
+    /// The paper's voting settings, sharing this configuration's depth cut-off and tolerance.
+    pub fn paper_vote(&self) -> VoteConfig {
+        VoteConfig {
+            min_depth_m: self.vote.min_depth_m,
+            depth_tolerance_m: self.vote.depth_tolerance_m,
+            ..VoteConfig::paper()
+        }
+    }
 }
 
 /// The real cameras of a render: what a GES tracking export gives, in geodetic terms.
@@ -73,7 +101,7 @@ pub trait MaskSource: Sync {
     fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>>;
 }
 
-impl MaskSource for [Mask] {
+impl MaskSource for Vec<Mask> {
     fn len(&self) -> usize {
         <[Mask]>::len(self)
     }
@@ -151,7 +179,8 @@ pub struct Measurement {
     pub points_total: usize,
     /// Island flags per point under the configured rule.
     pub island: Vec<bool>,
-    /// Island flags per point under the paper's rule (votes ≥ 3).
+    /// Island flags per point under the paper's voting (per-pixel z-buffer, votes ≥ 3); the
+    /// configured counts classified by votes ≥ 3 when the paper pass is off.
     pub island_paper: Vec<bool>,
     /// Votes and visibility counts per point.
     pub counts: VoteCounts,
@@ -228,6 +257,10 @@ pub fn measure(
 
     let t1 = Instant::now();
     let mut counts = VoteCounts::new(aligned_cloud.len());
+    let mut paper_counts = config
+        .paper_pass
+        .then(|| VoteCounts::new(aligned_cloud.len()));
+    let paper_vote = config.paper_vote();
     let mut frame_stats = Vec::with_capacity(tracked.len());
     let total = tracked.len() as u64;
     for (i, real) in real_cameras.iter().enumerate() {
@@ -246,10 +279,17 @@ pub fn measure(
             .add_frame(&aligned_cloud.positions, &camera, &mask, &config.vote)
             .map_err(|source| MeasureError::Vote { frame: i, source })?;
         frame_stats.push(stats);
+        if let Some(pc) = paper_counts.as_mut() {
+            pc.add_frame(&aligned_cloud.positions, &camera, &mask, &paper_vote)
+                .map_err(|source| MeasureError::Vote { frame: i, source })?;
+        }
         progress("voting", i as u64 + 1, total);
     }
     let island = counts.classify(&config.vote.rule);
-    let island_paper = counts.classify(&VoteRule::paper());
+    let island_paper = paper_counts
+        .as_ref()
+        .unwrap_or(&counts)
+        .classify(&VoteRule::paper());
     let vote_s = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();

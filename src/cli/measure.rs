@@ -90,6 +90,14 @@ pub struct MeasureOptions {
     /// Robust area: bootstrap replicates for the interval.
     #[arg(long, value_name = "N")]
     pub bootstrap: Option<usize>,
+    /// Skip the paper's own voting pass (per-pixel z-buffer); `area_paper_m2` then uses the
+    /// configured z-buffer. Saves one projection of the cloud per frame.
+    #[arg(long)]
+    pub no_paper: bool,
+    /// Extra z-buffer depth margin per metre of cell footprint, for obliquely seen ground
+    /// (0 gives the paper's fixed tolerance).
+    #[arg(long, value_name = "K")]
+    pub slope_tolerance: Option<f64>,
     /// Seed of the bootstrap.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub seed: u64,
@@ -174,6 +182,7 @@ impl MeasureOptions {
                 ProjectArg::Reconstruction => ProjectWith::Reconstruction,
                 ProjectArg::Tracking => ProjectWith::Tracking,
             },
+            paper_pass: !self.no_paper,
         })
     }
 }

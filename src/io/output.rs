@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 /// Could not write an output.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: {source}", path.display())]
+#[error("{}", path.display())]
 pub struct OutputError {
     /// The file or folder.
     pub path: PathBuf,
