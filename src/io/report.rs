@@ -89,6 +89,8 @@ pub struct SegmentationReport {
     pub depth_tolerance_m: f64,
     /// Points nearer than this to a camera are culled, metres.
     pub min_depth_m: f64,
+    /// Extra depth margin per metre of z-buffer cell footprint (0 = the paper's fixed margin).
+    pub slope_tolerance: f64,
     /// `auto` or the fixed z-buffer cell side in pixels.
     pub zbuffer: String,
     /// Mean z-buffer cell side used over the frames, pixels.
@@ -251,6 +253,7 @@ impl Report {
                 min_fraction,
                 depth_tolerance_m: vote.depth_tolerance_m,
                 min_depth_m: vote.min_depth_m,
+                slope_tolerance: vote.slope_tolerance,
                 zbuffer,
                 zbuffer_cell_px_mean: zmean,
             },
