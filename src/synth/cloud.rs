@@ -205,20 +205,25 @@ mod tests {
         (world, orbit.cameras)
     }
 
-    #[test]
-    fn clean_points_lie_on_the_surface() {
-        let (world, cams) = scene();
+    /// The clean reconstruction settings with every point kept (no filter, no thinning).
+    fn clean_keep_all() -> ReconstructionConfig {
         let cfg = SynthConfig {
             clean: true,
             ..SynthConfig::default()
         }
         .effective()
         .reconstruction;
-        let cfg = ReconstructionConfig {
+        ReconstructionConfig {
             keep: 1.0,
             conf_filter_factor: 0.0,
             ..cfg
-        };
+        }
+    }
+
+    #[test]
+    fn clean_points_lie_on_the_surface() {
+        let (world, cams) = scene();
+        let cfg = clean_keep_all();
         let pts = reconstruct_frame(
             &world,
             &cams[2],
@@ -300,17 +305,7 @@ mod tests {
             Vector3::new(0.0, 0.0, 5.0),
             9,
         );
-        let cfg = SynthConfig {
-            clean: true,
-            ..SynthConfig::default()
-        }
-        .effective()
-        .reconstruction;
-        let cfg = ReconstructionConfig {
-            keep: 1.0,
-            conf_filter_factor: 0.0,
-            ..cfg
-        };
+        let cfg = clean_keep_all();
         let d = &drifts[3];
         let pts = reconstruct_frame(&world, &cams[3], [64, 36], d, &cfg, 1e5, 1, 3);
         let pose = d.apply_pose(&cams[3].pose);
