@@ -253,6 +253,13 @@ pub fn measure_to(paths: &MeasurePaths<'_>, config: &MeasureConfig, ui: &Ui) -> 
     let reconstruction = pilong::read_reconstruction_dir(paths.reconstruction)?;
     let mask_paths = masks::list_masks(paths.masks)?;
     let read_s = start.elapsed().as_secs_f64();
+    log::info!(
+        "read {} frames, {} poses, {} points, {} masks in {read_s:.2} s",
+        tracking.frames.len(),
+        reconstruction.poses.len(),
+        reconstruction.cloud.len(),
+        mask_paths.len()
+    );
     let tracked: Vec<TrackedCamera> = tracking
         .frames
         .iter()
@@ -276,6 +283,33 @@ pub fn measure_to(paths: &MeasurePaths<'_>, config: &MeasureConfig, ui: &Ui) -> 
     )
     .with_context(|| format!("measuring {}", paths.reconstruction.display()))?;
     bar.finish_and_clear();
+    log::info!(
+        "alignment: scale {:.6}, RMSE {:.3} m, max {:.3} m, {} frames dropped{}",
+        m.alignment.sim3.scale,
+        m.alignment.rmse_m,
+        m.alignment.max_residual_m,
+        m.alignment.frames_dropped.len(),
+        if m.alignment.conditioning.coplanar {
+            " (coplanar orbit)"
+        } else {
+            ""
+        }
+    );
+    for (i, st) in m.frame_stats.iter().enumerate() {
+        log::debug!(
+            "frame {i}: {} in frame, {} visible, {} voted, z-buffer cell {} px",
+            st.points_in_frame,
+            st.points_visible,
+            st.points_voted,
+            st.zbuffer_cell_px
+        );
+    }
+    log::info!(
+        "timings: align {:.2} s, vote {:.2} s, area {:.2} s",
+        m.timings.align_s,
+        m.timings.vote_s,
+        m.timings.area_s
+    );
     let inputs = Inputs {
         tracking: input_info(paths.tracking, &[paths.tracking.to_path_buf()]),
         reconstruction: input_info(
