@@ -1,7 +1,11 @@
 //! Readers and writers of the real input and output formats. Readers are generic over
 //! `Read`, writers over `Write`; the `*_file` helpers attach the path to every error.
 
+pub mod coastline_geojson;
+pub mod geotiff;
 pub mod ges;
+pub mod html;
+pub mod las;
 pub mod masks;
 pub mod outline;
 pub mod output;
