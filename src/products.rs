@@ -1,1 +1,308 @@
-//! (being written)
+//! Raster products on the island's UTM grid: height map, footprint and orthophoto, plus the island
+//! points in UTM.
+//!
+//! Every point and coastline vertex goes exactly from local ENU to WGS 84 (through ECEF,
+//! [`LocalFrame::enu_to_geodetic`]) and then to the UTM zone of the frame's origin
+//! ([`crate::utm`]); no linear approximation. The grid is aligned to whole multiples of the cell
+//! size in UTM metres and covers the coastline's bounding box plus one cell on every side.
+//!
+//! - Footprint: 1 where the cell centre is inside the coastline (holes excluded), 0 elsewhere.
+//! - Height: per footprint cell, the median of (ellipsoidal height − `height_datum_m`) of the
+//!   points in it; footprint cells without points are filled by natural-neighbour interpolation
+//!   (spade) of the occupied cells (nearest occupied cell outside their convex hull); cells
+//!   outside the footprint are NaN. With the frame origin at height 0, the ellipsoidal height
+//!   of a point equals its ENU z up to the Earth's curvature (d²/2R, 8 cm at 1 km), and a sea
+//!   level observed as an ENU z near the origin is the right datum.
+//! - Orthophoto: mean colour of the points in each footprint cell, gaps filled the same way, black
+//!   outside.
+
+mod fill;
+pub mod footprint;
+mod preview;
+#[cfg(test)]
+mod tests;
+
+pub use preview::heightmap_png;
+
+use crate::geodesy::LocalFrame;
+use crate::raster::{GridSpec, Raster};
+use crate::utm::{to_utm, zone_for, UtmZone};
+use geo::{BoundingRect, MapCoords, MultiPolygon};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// Tuning of [`build_products`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProductsConfig {
+    /// Side of a product cell in UTM metres (the caller passes its measurement cell).
+    pub cell_size_m: f64,
+    /// Fill footprint cells without points by natural-neighbour interpolation (else nodata).
+    pub fill_gaps: bool,
+    /// Refuse grids with more cells than this (memory guard: 4 bytes per cell per f32 band).
+    pub max_cells: usize,
+}
+
+impl Default for ProductsConfig {
+    fn default() -> Self {
+        ProductsConfig {
+            cell_size_m: 1.0,
+            fill_gaps: true,
+            max_cells: 200_000_000,
+        }
+    }
+}
+
+/// The raster products, all on `grid` (UTM metres of `zone`, row 0 south).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Products {
+    /// The UTM zone (CRS: EPSG `zone.epsg()`).
+    pub zone: UtmZone,
+    /// The grid, UTM easting/northing metres.
+    pub grid: GridSpec,
+    /// Height above the datum, metres; NaN outside the coastline.
+    pub height_m: Raster<f32>,
+    /// 1 inside the coastline, 0 outside.
+    pub footprint: Raster<u8>,
+    /// Mean point colour per cell (gaps filled), black outside; `None` when the points had no
+    /// colours.
+    pub ortho_rgb: Option<Raster<[u8; 3]>>,
+    /// Every input point in UTM: easting, northing, ellipsoidal height (metres), input order.
+    pub points_utm: Vec<[f64; 3]>,
+    /// Footprint cells holding at least one point.
+    pub occupied_cells: usize,
+    /// Footprint cells filled by interpolation.
+    pub filled_cells: usize,
+}
+
+/// Why the products could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ProductsError {
+    /// The cell size is not a positive finite number.
+    #[error("cell size {0} m is not a positive finite number; pass the measurement cell size")]
+    BadCellSize(f64),
+    /// Colours and points differ in number.
+    #[error("{colors} colours for {points} points; pass one colour per point or none")]
+    ColorCount {
+        /// Points.
+        points: usize,
+        /// Colours.
+        colors: usize,
+    },
+    /// The datum is NaN or infinite.
+    #[error("height datum {0} m is not finite")]
+    BadDatum(f64),
+    /// The coastline has no vertex, or a non-finite one.
+    #[error("the coastline is empty or has a non-finite vertex; trace a coastline first")]
+    BadCoastline,
+    /// The grid would be too large.
+    #[error(
+        "a {cols} × {rows} grid exceeds the limit of {max_cells} cells; use a larger cell size"
+    )]
+    GridTooLarge {
+        /// Columns.
+        cols: usize,
+        /// Rows.
+        rows: usize,
+        /// The configured limit.
+        max_cells: usize,
+    },
+    /// No point falls inside the coastline.
+    #[error("no island point falls inside the coastline; check both are in the same ENU frame")]
+    NoPointsInside,
+    /// The PNG preview could not be encoded.
+    #[error("cannot encode the PNG preview: {0}")]
+    Png(String),
+}
+
+/// Builds the UTM products from island points and the coastline, both in the ENU metres of
+/// `frame`; `height_datum_m` is subtracted from every height.
+///
+/// ```
+/// use atoll::geodesy::{Geodetic, LocalFrame};
+/// use atoll::products::{build_products, ProductsConfig};
+/// use geo::{polygon, MultiPolygon};
+/// let frame = LocalFrame::new(Geodetic { latitude_deg: -41.2583, longitude_deg: 174.8676, height_m: 0.0 });
+/// // A 10 m square island (ENU metres) with points 3 m above a sea level of 1 m.
+/// let coast = MultiPolygon(vec![polygon![(x: -5.0, y: -5.0), (x: 5.0, y: -5.0), (x: 5.0, y: 5.0), (x: -5.0, y: 5.0)]]);
+/// let pts: Vec<[f32; 3]> = (0..400).map(|i| [(i % 20) as f32 * 0.5 - 4.75, (i / 20) as f32 * 0.5 - 4.75, 4.0]).collect();
+/// let p = build_products(&pts, None, &frame, &coast, 1.0, &ProductsConfig::default()).unwrap();
+/// assert_eq!(p.zone.epsg(), 32760); // WGS 84 / UTM zone 60S
+/// let inside: Vec<f32> = p.height_m.data.iter().copied().filter(|h| h.is_finite()).collect();
+/// assert!(inside.iter().all(|h| (h - 3.0).abs() < 0.01));
+/// ```
+pub fn build_products(
+    points_enu: &[[f32; 3]],
+    colors: Option<&[[u8; 3]]>,
+    frame: &LocalFrame,
+    coastline_enu: &MultiPolygon<f64>,
+    height_datum_m: f64,
+    cfg: &ProductsConfig,
+) -> Result<Products, ProductsError> {
+    let s = cfg.cell_size_m;
+    if !(s.is_finite() && s > 0.0) {
+        return Err(ProductsError::BadCellSize(s));
+    }
+    if let Some(c) = colors {
+        if c.len() != points_enu.len() {
+            return Err(ProductsError::ColorCount {
+                points: points_enu.len(),
+                colors: c.len(),
+            });
+        }
+    }
+    if !height_datum_m.is_finite() {
+        return Err(ProductsError::BadDatum(height_datum_m));
+    }
+    let zone = zone_for(frame.origin.latitude_deg, frame.origin.longitude_deg);
+    let enu_to_utm = |x: f64, y: f64, z: f64| {
+        let g = frame.enu_to_geodetic(&Vector3::new(x, y, z));
+        let (e, n) = to_utm(g.latitude_deg, g.longitude_deg, zone);
+        [e, n, g.height_m]
+    };
+    let coast_utm: MultiPolygon<f64> = coastline_enu.map_coords(|c| {
+        let p = enu_to_utm(c.x, c.y, 0.0);
+        geo::Coord { x: p[0], y: p[1] }
+    });
+    let grid = grid_around(&coast_utm, s, cfg.max_cells)?;
+    let points_utm: Vec<[f64; 3]> = points_enu
+        .par_iter()
+        .map(|p| enu_to_utm(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
+        .collect();
+    let footprint = footprint::rasterize(&coast_utm, grid);
+
+    // Counting sort of the points inside the footprint by cell.
+    let cell_of_point: Vec<Option<usize>> = points_utm
+        .iter()
+        .map(|p| {
+            grid.cell_of(p[0], p[1])
+                .map(|(c, r)| grid.index(c, r))
+                .filter(|&i| footprint.data.get(i) == Some(&1))
+        })
+        .collect();
+    let mut start = vec![0usize; grid.len() + 1];
+    for i in cell_of_point.iter().flatten() {
+        start[i + 1] += 1;
+    }
+    for i in 0..grid.len() {
+        start[i + 1] += start[i];
+    }
+    let mut fill_at = start.clone();
+    let mut z_sorted = vec![0.0f64; start[grid.len()]];
+    let mut color_sum = colors.map(|_| vec![[0u64; 3]; grid.len()]);
+    for (k, cell) in cell_of_point.iter().enumerate() {
+        let Some(i) = *cell else { continue };
+        z_sorted[fill_at[i]] = points_utm[k][2] - height_datum_m;
+        fill_at[i] += 1;
+        if let (Some(sum), Some(c)) = (color_sum.as_mut(), colors.and_then(|c| c.get(k))) {
+            for ch in 0..3 {
+                sum[i][ch] += u64::from(c[ch]);
+            }
+        }
+    }
+
+    let mut height = Raster::filled(grid, f32::NAN);
+    let mut ortho = color_sum.as_ref().map(|_| Raster::filled(grid, [0u8; 3]));
+    let mut known: Vec<(usize, f64, [f64; 3])> = Vec::new();
+    let mut gaps: Vec<usize> = Vec::new();
+    for i in 0..grid.len() {
+        if footprint.data[i] != 1 {
+            continue;
+        }
+        let zs = &mut z_sorted[start[i]..start[i + 1]];
+        let n = zs.len();
+        if n == 0 {
+            gaps.push(i);
+            continue;
+        }
+        let h = median(zs);
+        height.data[i] = h as f32;
+        let mut c = [0.0; 3];
+        if let (Some(sum), Some(o)) = (color_sum.as_ref(), ortho.as_mut()) {
+            for ch in 0..3 {
+                c[ch] = sum[i][ch] as f64 / n as f64;
+            }
+            o.data[i] = c.map(to_u8);
+        }
+        known.push((i, h, c));
+    }
+    if known.is_empty() {
+        return Err(ProductsError::NoPointsInside);
+    }
+    let mut filled_cells = 0;
+    if cfg.fill_gaps && !gaps.is_empty() {
+        if let Some(values) = fill::natural_neighbour(grid, &known, &gaps) {
+            for (&i, (h, c)) in gaps.iter().zip(values) {
+                height.data[i] = h as f32;
+                if let Some(o) = ortho.as_mut() {
+                    o.data[i] = c.map(to_u8);
+                }
+                filled_cells += 1;
+            }
+        }
+    }
+    Ok(Products {
+        zone,
+        grid,
+        height_m: height,
+        footprint,
+        ortho_rgb: ortho,
+        points_utm,
+        occupied_cells: known.len(),
+        filled_cells,
+    })
+}
+
+/// The grid aligned to whole multiples of `s` covering the bounding box plus one cell.
+fn grid_around(
+    coast_utm: &MultiPolygon<f64>,
+    s: f64,
+    max_cells: usize,
+) -> Result<GridSpec, ProductsError> {
+    let finite = coast_utm
+        .0
+        .iter()
+        .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
+        .flat_map(|r| r.coords())
+        .all(|c| c.x.is_finite() && c.y.is_finite());
+    let bbox = coast_utm
+        .bounding_rect()
+        .filter(|_| finite)
+        .ok_or(ProductsError::BadCoastline)?;
+    let x0 = (bbox.min().x / s).floor() * s - s;
+    let y0 = (bbox.min().y / s).floor() * s - s;
+    let cols_f = ((bbox.max().x - x0) / s).floor() + 2.0;
+    let rows_f = ((bbox.max().y - y0) / s).floor() + 2.0;
+    if cols_f * rows_f > max_cells as f64 {
+        return Err(ProductsError::GridTooLarge {
+            cols: cols_f as usize,
+            rows: rows_f as usize,
+            max_cells,
+        });
+    }
+    Ok(GridSpec {
+        origin_x_m: x0,
+        origin_y_m: y0,
+        cell_size_m: s,
+        cols: cols_f as usize,
+        rows: rows_f as usize,
+    })
+}
+
+/// Median of a non-empty slice (mean of the two middle values for an even count); reorders it.
+fn median(v: &mut [f64]) -> f64 {
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let (lower, mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let hi = *mid;
+    if n % 2 == 1 {
+        return hi;
+    }
+    let lo = lower.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (lo + hi) / 2.0
+}
+
+fn to_u8(v: f64) -> u8 {
+    v.round().clamp(0.0, 255.0) as u8
+}

@@ -1,0 +1,97 @@
+//! The grayscale height-map preview (as in the paper): heights min..max → 0..255, north up,
+//! nodata transparent.
+
+use super::ProductsError;
+use crate::raster::Raster;
+
+/// PNG bytes (8-bit gray + alpha) of a height raster (metres, NaN = nodata): the lowest height is
+/// black, the highest white, nodata fully transparent; the first image row is the northern-most.
+/// A raster whose heights are all equal comes out mid-gray.
+///
+/// ```
+/// use atoll::products::heightmap_png;
+/// use atoll::raster::{GridSpec, Raster};
+/// let spec = GridSpec { origin_x_m: 0.0, origin_y_m: 0.0, cell_size_m: 1.0, cols: 2, rows: 1 };
+/// let png = heightmap_png(&Raster { spec, data: vec![0.0, f32::NAN] }).unwrap();
+/// assert_eq!(&png[1..4], b"PNG");
+/// ```
+pub fn heightmap_png(heights: &Raster<f32>) -> Result<Vec<u8>, ProductsError> {
+    let g = heights.spec;
+    let (Ok(w), Ok(h)) = (u32::try_from(g.cols), u32::try_from(g.rows)) else {
+        return Err(ProductsError::Png("raster too large for a PNG".into()));
+    };
+    if g.is_empty() || heights.data.len() != g.len() {
+        return Err(ProductsError::Png(format!(
+            "raster of {} values on a {} × {} grid; need a non-empty raster matching its grid",
+            heights.data.len(),
+            g.cols,
+            g.rows
+        )));
+    }
+    let finite = heights.data.iter().copied().filter(|v| v.is_finite());
+    let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    let mut pixels = Vec::with_capacity(g.len() * 2);
+    for row in heights.data.chunks_exact(g.cols).rev() {
+        for &v in row {
+            if v.is_finite() {
+                let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+                pixels.push((t * 255.0).round().clamp(0.0, 255.0) as u8);
+                pixels.push(255);
+            } else {
+                pixels.extend_from_slice(&[0, 0]);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::GrayscaleAlpha);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc
+            .write_header()
+            .map_err(|e| ProductsError::Png(e.to_string()))?;
+        writer
+            .write_image_data(&pixels)
+            .map_err(|e| ProductsError::Png(e.to_string()))?;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::raster::GridSpec;
+
+    #[test]
+    fn gray_levels_flip_and_transparency() {
+        let spec = GridSpec {
+            origin_x_m: 0.0,
+            origin_y_m: 0.0,
+            cell_size_m: 1.0,
+            cols: 3,
+            rows: 2,
+        };
+        // Row 0 (south): 0, 5, NaN; row 1 (north): 10, 10, 2.5.
+        let r = Raster {
+            spec,
+            data: vec![0.0, 5.0, f32::NAN, 10.0, 10.0, 2.5],
+        };
+        let bytes = heightmap_png(&r).unwrap();
+        let dec = png::Decoder::new(std::io::Cursor::new(bytes));
+        let mut reader = dec.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (3, 2));
+        assert_eq!(info.color_type, png::ColorType::GrayscaleAlpha);
+        // First PNG row is the north row.
+        assert_eq!(&buf[..6], &[255, 255, 255, 255, 64, 255]);
+        assert_eq!(&buf[6..12], &[0, 255, 128, 255, 0, 0]);
+        let bad = Raster {
+            spec,
+            data: vec![0.0],
+        };
+        assert!(heightmap_png(&bad).is_err());
+    }
+}
