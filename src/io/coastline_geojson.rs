@@ -642,7 +642,7 @@ mod tests {
             "taveuni",
             polygon![(x: -100.0, y: 0.0), (x: 100.0, y: 0.0), (x: 100.0, y: 100.0), (x: -100.0, y: 100.0)],
         );
-        let e = error_of(&[sq.clone()], &am);
+        let e = error_of(std::slice::from_ref(&sq), &am);
         assert!(
             matches!(e, CoastlineGeojsonError::CrossesAntimeridian { .. }),
             "{e}"

@@ -188,7 +188,7 @@ h1{margin-bottom:0.1em}.sub{color:#666;margin-top:0}h2{border-bottom:1px solid #
 table.figures{border-collapse:collapse;width:100%}table.figures th{text-align:left;font-weight:600;width:34%;vertical-align:top}\
 table.figures td,table.figures th{padding:0.35em 0.6em;border-bottom:1px solid #eee}td.missing,p.missing{color:#999;font-style:italic}\
 figure{margin:1em 0}figcaption{color:#555;font-size:0.9em}svg,img.heightmap{max-width:100%;height:auto}\
-img.heightmap{image-rendering:pixelated;border:1px solid #ccc;max-height:640px}table.rulers{border-collapse:collapse}table.rulers td,table.rulers th{padding:0.2em 0.8em;text-align:right;border-bottom:1px solid #eee}\
+img.heightmap{image-rendering:pixelated;border:1px solid #ccc;width:640px;max-width:100%;height:auto}table.rulers{border-collapse:collapse}table.rulers td,table.rulers th{padding:0.2em 0.8em;text-align:right;border-bottom:1px solid #eee}\
 dl.notes dt{font-weight:600;margin-top:0.8em}dl.notes dd{margin-left:1em}footer{color:#888;font-size:0.85em;margin-top:3em}";
 
 fn figure_row(out: &mut String, label: &str, value: Option<String>) {
@@ -414,9 +414,9 @@ pub fn write_report_html<W: Write>(
     for (heading, text) in notes {
         let _ = write!(out, "<dt>{}</dt><dd>{}</dd>", escape(heading), escape(text));
     }
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "</dl><footer>Written by atoll {}. This page is self-contained: no network access is needed to view it.</footer></body></html>\n",
+        "</dl><footer>Written by atoll {}. This page is self-contained: no network access is needed to view it.</footer></body></html>",
         escape(&r.atoll_version)
     );
     w.write_all(out.as_bytes())

@@ -199,6 +199,17 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     if t.len() > 12 {
         t.retain(|v| (v.log10().fract().abs() < 1e-9) || (v.log10().fract().abs() > 1.0 - 1e-9));
     }
+    if t.len() < 3 {
+        // A narrow range (within a decade): evenly spaced 1-2-5 steps instead.
+        let (a, b) = (10f64.powf(lo), 10f64.powf(hi));
+        let step = nice_floor((b - a) / 4.0);
+        let mut v = (a / step).ceil() * step;
+        t.clear();
+        while v <= b && t.len() < 12 {
+            t.push(v);
+            v += step;
+        }
+    }
     t
 }
 
@@ -381,7 +392,7 @@ pub(crate) fn residuals_svg(residuals_m: &[f64], dropped: &[usize], rmse_m: Opti
         let y = sy(r);
         let _ = write!(
             out,
-            "<line class=\"rmse\" x1=\"{MARGIN_L}\" x2=\"{:.1}\" y1=\"{y:.1}\" y2=\"{y:.1}\" stroke=\"#222\" stroke-dasharray=\"5 3\"/><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"end\">RMSE {} m</text>",
+            "<line class=\"rmse\" x1=\"{MARGIN_L}\" x2=\"{:.1}\" y1=\"{y:.1}\" y2=\"{y:.1}\" stroke=\"#222\" stroke-dasharray=\"5 3\"/><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"end\" paint-order=\"stroke\" stroke=\"white\" stroke-width=\"3\">RMSE {} m</text>",
             MARGIN_L + PLOT_W,
             MARGIN_L + PLOT_W - 4.0,
             y - 4.0,
@@ -419,6 +430,10 @@ mod tests {
             log_ticks(0.0, 2.0),
             vec![1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0]
         );
+        // 2390..3120 m: no 1-2-5 decade tick inside, so linear steps of 100 m.
+        let narrow = log_ticks(2390f64.log10(), 3120f64.log10());
+        assert_eq!(narrow.first(), Some(&2400.0));
+        assert_eq!(narrow.len(), 8);
         let wide = log_ticks(-1.0, 6.0);
         assert!(wide.len() <= 12 && wide.contains(&1000.0));
     }
