@@ -258,3 +258,48 @@ fn performance_one_million_points() {
     );
     assert!(p.occupied_cells > 30_000);
 }
+
+/// Writes the products of the slope island to `$ATOLL_PRODUCTS_DIR` for checks with GDAL/PDAL
+/// (`gdalinfo -json`, `pdal info`): run with `--ignored`.
+#[test]
+#[ignore]
+fn write_sample_products_for_gdal() {
+    use crate::io::geotiff::{encode_geotiff, GeoRaster};
+    use crate::io::las::{encode_las, LasCompression};
+    let Ok(dir) = std::env::var("ATOLL_PRODUCTS_DIR") else {
+        return;
+    };
+    let dir = std::path::PathBuf::from(dir);
+    let f = frame();
+    let (pts, cols) = points(20_000, 5);
+    let p = build_products(
+        &pts,
+        Some(&cols),
+        &f,
+        &coast(),
+        0.5,
+        &ProductsConfig::default(),
+    )
+    .unwrap();
+    let epsg = p.zone.epsg();
+    let write = |name: &str, bytes: Vec<u8>| std::fs::write(dir.join(name), bytes).unwrap();
+    write(
+        "heightmap.tif",
+        encode_geotiff(&GeoRaster::heights(&p.height_m, epsg)).unwrap(),
+    );
+    write(
+        "footprint.tif",
+        encode_geotiff(&GeoRaster::mask(&p.footprint, epsg)).unwrap(),
+    );
+    let ortho = p.ortho_rgb.as_ref().unwrap();
+    write(
+        "orthophoto.tif",
+        encode_geotiff(&GeoRaster::rgb(ortho, epsg)).unwrap(),
+    );
+    write("heightmap.png", heightmap_png(&p.height_m).unwrap());
+    write(
+        "island.laz",
+        encode_las(&p.points_utm, Some(&cols), epsg, LasCompression::Laz).unwrap(),
+    );
+    eprintln!("grid {:?}", p.grid);
+}
