@@ -461,6 +461,9 @@ mod tests {
             ),
         ];
         let text = write(&islands, &f);
+        if let Ok(path) = std::env::var("ATOLL_GEOJSON_OUT") {
+            std::fs::write(path, &text).unwrap();
+        }
         assert!(!text.contains("\"crs\""));
         let fc = parse(&text);
         assert_eq!(fc.features.len(), 2);
