@@ -17,6 +17,7 @@ pub mod area;
 pub mod camera;
 pub mod cloud;
 pub mod coastline;
+pub mod export;
 pub mod geodesy;
 pub mod io;
 pub mod mask;

@@ -5,8 +5,9 @@ use super::UsageError;
 use anyhow::{Context, Result};
 use atoll::align::AlignConfig;
 use atoll::area::{AreaConfig, PaperAreaConfig};
+use atoll::export::{export, ExportConfig};
 use atoll::geodesy::Geodetic;
-use atoll::io::report::{write_report, InputInfo, Inputs, Report};
+use atoll::io::report::{write_report, CoastlineReport, GeodesicReport, InputInfo, Inputs, Report};
 use atoll::io::{ges, masks, output::StagedOutput, pilong};
 use atoll::mask::Mask;
 use atoll::measure::{measure, MaskSource, MeasureConfig, ProjectWith, TrackedCamera};
@@ -98,12 +99,48 @@ pub struct MeasureOptions {
     /// (0 gives the paper's fixed tolerance).
     #[arg(long, value_name = "K")]
     pub slope_tolerance: Option<f64>,
+    /// Write report.json only: no coastline, rasters, point cloud or report.html.
+    #[arg(long)]
+    pub no_products: bool,
+    /// Raster cell side of the products, metres (default: the paper's adaptive cell).
+    #[arg(long, value_name = "M")]
+    pub raster_cell: Option<f64>,
+    /// Drop islands and lagoons smaller than this, m².
+    #[arg(long, value_name = "M2")]
+    pub min_island_area: Option<f64>,
+    /// Ruler of the headline coastline length, metres (default: the smallest ladder ruler of
+    /// at least two grid cells).
+    #[arg(long, value_name = "M")]
+    pub ruler: Option<f64>,
     /// Seed of the bootstrap.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub seed: u64,
 }
 
 impl MeasureOptions {
+    /// Checks the options and turns them into the library's configuration.
+    /// The georeferencing configuration, or `None` with `--no-products`.
+    pub fn to_export_config(&self) -> Result<Option<ExportConfig>, UsageError> {
+        if self.no_products {
+            return Ok(None);
+        }
+        let check = |v: Option<f64>, name: &str| match v {
+            Some(x) if !(x.is_finite() && x > 0.0) => Err(UsageError(format!(
+                "--{name} must be a positive number, got {x}"
+            ))),
+            _ => Ok(v),
+        };
+        let mut cfg = ExportConfig {
+            raster_cell_size_m: check(self.raster_cell, "raster-cell")?,
+            ..ExportConfig::default()
+        };
+        if let Some(a) = check(self.min_island_area, "min-island-area")? {
+            cfg.coastline.min_area_m2 = a;
+        }
+        cfg.coastline.headline_ruler_m = check(self.ruler, "ruler")?;
+        Ok(Some(cfg))
+    }
+
     /// Checks the options and turns them into the library's configuration.
     pub fn to_config(&self) -> Result<MeasureConfig, UsageError> {
         let positive = |v: f64, name: &str| {
@@ -235,6 +272,7 @@ pub struct MeasurePaths<'a> {
 /// Runs `atoll measure`.
 pub fn run(args: MeasureArgs, ui: &Ui) -> Result<()> {
     let config = args.options.to_config()?;
+    let export_config = args.options.to_export_config()?;
     let paths = MeasurePaths {
         tracking: &args.tracking,
         reconstruction: &args.reconstruction,
@@ -242,11 +280,16 @@ pub fn run(args: MeasureArgs, ui: &Ui) -> Result<()> {
         out: &args.out,
         name: None,
     };
-    measure_to(&paths, &config, ui)
+    measure_to(&paths, &config, export_config.as_ref(), ui)
 }
 
 /// Reads, measures and writes the report of one scene.
-pub fn measure_to(paths: &MeasurePaths<'_>, config: &MeasureConfig, ui: &Ui) -> Result<()> {
+pub fn measure_to(
+    paths: &MeasurePaths<'_>,
+    config: &MeasureConfig,
+    export_config: Option<&ExportConfig>,
+    ui: &Ui,
+) -> Result<()> {
     let start = Instant::now();
     let mut output = StagedOutput::create(paths.out).context("creating the output folder")?;
     let tracking = ges::read_tracking_file(paths.tracking)?;
@@ -318,24 +361,44 @@ pub fn measure_to(paths: &MeasurePaths<'_>, config: &MeasureConfig, ui: &Ui) -> 
         ),
         masks: input_info(paths.masks, &mask_paths),
     };
-    let report = Report::new(
-        &m,
-        &config.vote,
-        inputs,
-        paths.name.clone(),
-        read_s,
-        start.elapsed().as_secs_f64(),
-    );
+    let mut report = Report::new(&m, &config.vote, inputs, paths.name.clone(), read_s, 0.0);
+    if let Some(export_config) = export_config {
+        let t = Instant::now();
+        let gis = export(&m, export_config).context("georeferencing the island")?;
+        report.coastline = Some(CoastlineReport::new(&gis.coastline));
+        report.geodesic = Some(GeodesicReport {
+            area_m2: gis.geodesic_area_m2,
+            perimeter_m: gis.geodesic_perimeter_m,
+        });
+        let name = paths.name.clone().unwrap_or_else(|| "island".to_string());
+        let scene = paths.reconstruction.display().to_string();
+        report.products = Some(super::products::write_products(
+            &mut output,
+            &m,
+            &gis,
+            &report,
+            &name,
+            &scene,
+        )?);
+        report.timings_s.products = Some(t.elapsed().as_secs_f64());
+    }
+    report.timings_s.total = start.elapsed().as_secs_f64();
     output.write("report.json", |w| write_report(w, &report))?;
     output.commit()?;
+    let coast = report.coastline.as_ref().map_or(String::new(), |c| {
+        format!(
+            "; coastline {:.0} m at a {:.0} m ruler",
+            c.length_m, c.headline_ruler_m
+        )
+    });
     ui.say(&format!(
-        "area {:.0} m² (95% interval {:.0}–{:.0}); paper's rule {:.0} m²; alignment RMSE {:.2} m; report in {}",
+        "area {:.0} m² (95% interval {:.0}–{:.0}); paper's rule {:.0} m²{coast}; alignment RMSE {:.2} m; products in {}",
         report.area_m2,
         report.area_interval_m2[0],
         report.area_interval_m2[1],
         report.area_paper_m2,
         report.alignment.rmse_m,
-        paths.out.join("report.json").display()
+        paths.out.display()
     ));
     Ok(())
 }

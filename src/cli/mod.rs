@@ -2,6 +2,7 @@
 //! validated library configuration, runs the library and reports.
 
 pub mod measure;
+pub mod products;
 pub mod run;
 pub mod synth;
 pub mod ui;

@@ -22,6 +22,7 @@ pub struct RunArgs {
 /// Runs `atoll run`.
 pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
     let config = args.options.to_config()?;
+    let export_config = args.options.to_export_config()?;
     if !args.scene.is_dir() {
         bail!(
             "{}: not a scene folder (expected footage/, reconstruction/ and masks/ inside)",
@@ -40,7 +41,7 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
         out: &args.out,
         name,
     };
-    measure_to(&paths, &config, ui)
+    measure_to(&paths, &config, export_config.as_ref(), ui)
         .with_context(|| format!("running scene {}", args.scene.display()))
 }
 

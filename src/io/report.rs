@@ -128,8 +128,106 @@ pub struct TimingsReport {
     pub vote: f64,
     /// Area estimates.
     pub area: f64,
+    /// Coastline and GIS products, when made.
+    pub products: Option<f64>,
     /// The whole command.
     pub total: f64,
+}
+
+/// One ruler of the Richardson ladder.
+#[derive(Debug, Clone, Serialize)]
+pub struct RulerReport {
+    /// Divider opening, metres.
+    pub ruler_m: f64,
+    /// Coastline length at that ruler, metres.
+    pub length_m: f64,
+}
+
+/// The traced coastline (local ENU, planar).
+#[derive(Debug, Clone, Serialize)]
+pub struct CoastlineReport {
+    /// Number of islands (polygons).
+    pub islands: usize,
+    /// Number of holes (lagoons) over all islands.
+    pub holes: usize,
+    /// Area of the smoothed polygons, m².
+    pub area_m2: f64,
+    /// Length of every ring vertex to vertex, metres.
+    pub perimeter_m: f64,
+    /// The headline coastline length, metres, measured with `headline_ruler_m`.
+    pub length_m: f64,
+    /// The ruler of `length_m`, metres.
+    pub headline_ruler_m: f64,
+    /// Richardson divider lengths.
+    pub rulers: Vec<RulerReport>,
+    /// Fitted fractal dimension (L ∝ r^(1−D)).
+    pub fractal_dimension: Option<f64>,
+    /// Coverage level the coastline was traced at (chosen so its area matches `area_m2`).
+    pub iso_level: f64,
+    /// Cell side of the coverage grid it was traced on, metres.
+    pub cell_size_m: f64,
+    /// Largest vertex displacement by smoothing, metres.
+    pub smoothing_max_displacement_m: f64,
+}
+
+/// Geodesic figures of the WGS 84 polygons.
+#[derive(Debug, Clone, Serialize)]
+pub struct GeodesicReport {
+    /// Area on the WGS 84 ellipsoid, m².
+    pub area_m2: f64,
+    /// Ring lengths on the WGS 84 ellipsoid, metres.
+    pub perimeter_m: f64,
+}
+
+/// The GIS products.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProductsReport {
+    /// CRS of the rasters and the point cloud, `EPSG:326zz` or `EPSG:327zz`.
+    pub crs: String,
+    /// The UTM zone's name.
+    pub utm_zone: String,
+    /// Raster cell side, metres.
+    pub cell_size_m: f64,
+    /// Raster columns.
+    pub cols: usize,
+    /// Raster rows.
+    pub rows: usize,
+    /// What heights are measured from.
+    pub height_datum: String,
+    /// Height of that datum above the WGS 84 ellipsoid at the origin, metres.
+    pub height_datum_offset_m: f64,
+    /// Island cells holding points.
+    pub cells_occupied: usize,
+    /// Island cells filled by natural-neighbour interpolation.
+    pub cells_filled: usize,
+    /// Product files written beside report.json.
+    pub files: Vec<String>,
+}
+
+impl CoastlineReport {
+    /// The report of a traced coastline.
+    pub fn new(c: &crate::coastline::Coastline) -> CoastlineReport {
+        CoastlineReport {
+            islands: c.islands.len(),
+            holes: c.islands.iter().map(|i| i.polygon.interiors().len()).sum(),
+            area_m2: c.area_m2(),
+            perimeter_m: c.perimeter_m(),
+            length_m: c.headline.length_m,
+            headline_ruler_m: c.headline.ruler_m,
+            rulers: c
+                .lengths
+                .iter()
+                .map(|r| RulerReport {
+                    ruler_m: r.ruler_m,
+                    length_m: r.length_m,
+                })
+                .collect(),
+            fractal_dimension: c.fractal_dimension,
+            iso_level: c.iso_level,
+            cell_size_m: c.cell_size_m,
+            smoothing_max_displacement_m: c.smoothing.max_displacement_m,
+        }
+    }
 }
 
 /// `report.json`.
@@ -165,6 +263,12 @@ pub struct Report {
     pub timings_s: TimingsReport,
     /// Input paths and sizes.
     pub inputs: Inputs,
+    /// The coastline, when products were made.
+    pub coastline: Option<CoastlineReport>,
+    /// Geodesic area and perimeter of the WGS 84 coastline, when products were made.
+    pub geodesic: Option<GeodesicReport>,
+    /// The GIS products, when made.
+    pub products: Option<ProductsReport>,
 }
 
 impl Report {
@@ -268,9 +372,13 @@ impl Report {
                 align: align_s,
                 vote: vote_s,
                 area: area_s,
+                products: None,
                 total: total_s,
             },
             inputs,
+            coastline: None,
+            geodesic: None,
+            products: None,
         }
     }
 }

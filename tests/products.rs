@@ -1,0 +1,274 @@
+//! The GIS products of `atoll run` read back: by atoll's own checks (IoU with the true outline,
+//! validity, winding, area consistency) and, where installed, by GDAL's `gdalinfo` and `ogrinfo`
+//! (`.ci/run` installs Debian's gdal-bin so they run in CI).
+
+mod common;
+
+use atoll::coastline::check_valid;
+use atoll::geodesy::{Geodetic, LocalFrame};
+use atoll::io::coastline_geojson::lonlat_polygon_to_enu;
+use common::{read_json, repo_root, Harness};
+use geo::{Area, BooleanOps, MultiPolygon, Polygon, Winding};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// A clean, beach-shored Liberty Island scene and its products, made once per test run.
+fn clean_run() -> &'static (PathBuf, PathBuf) {
+    static CELL: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
+    CELL.get_or_init(|| {
+        let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("products");
+        let scene = root.join("scene");
+        let out = root.join("out");
+        let h = Harness::new();
+        let outline = repo_root().join("samples/liberty/outline.geojson");
+        h.atoll([
+            "synth".as_ref(),
+            outline.as_os_str(),
+            "--out".as_ref(),
+            scene.as_os_str(),
+            "--force".as_ref(),
+            "-q".as_ref(),
+            "--clean".as_ref(),
+            "--shore-height".as_ref(),
+            "0.3".as_ref(),
+            "--frames".as_ref(),
+            "48".as_ref(),
+            "--size".as_ref(),
+            "960x540".as_ref(),
+        ])
+        .success();
+        let _ = std::fs::remove_dir_all(&out);
+        h.atoll([
+            "run".as_ref(),
+            scene.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "-q".as_ref(),
+        ])
+        .success();
+        (scene, out)
+    })
+}
+
+fn polygons_of(geojson_path: &Path) -> Vec<Polygon<f64>> {
+    let text = std::fs::read_to_string(geojson_path).unwrap();
+    let gj: geojson::GeoJson = text.parse().expect("coastline.geojson parses");
+    let geojson::GeoJson::FeatureCollection(fc) = gj else {
+        panic!("not a FeatureCollection")
+    };
+    fc.features
+        .iter()
+        .map(|f| {
+            let g = f.geometry.as_ref().expect("geometry");
+            Polygon::<f64>::try_from(g.value.clone()).expect("a Polygon")
+        })
+        .collect()
+}
+
+fn origin_frame(report: &serde_json::Value) -> LocalFrame {
+    LocalFrame::new(Geodetic {
+        latitude_deg: report["origin"]["latitude"].as_f64().unwrap(),
+        longitude_deg: report["origin"]["longitude"].as_f64().unwrap(),
+        height_m: report["origin"]["height_m"].as_f64().unwrap(),
+    })
+}
+
+#[test]
+fn coastline_matches_the_true_outline() {
+    let (_, out) = clean_run();
+    let report = read_json(&out.join("report.json"));
+    let frame = origin_frame(&report);
+    let lonlat = polygons_of(&out.join("coastline.geojson"));
+    assert!(!lonlat.is_empty());
+    for p in &lonlat {
+        assert!(
+            p.exterior().is_ccw(),
+            "exterior rings are counter-clockwise (RFC 7946)"
+        );
+        for hole in p.interiors() {
+            assert!(hole.is_cw(), "holes are clockwise");
+        }
+    }
+    let measured: Vec<Polygon<f64>> = lonlat
+        .iter()
+        .map(|p| lonlat_polygon_to_enu(p, &frame))
+        .collect();
+    check_valid(&measured).expect("valid OGC polygons");
+    let truth =
+        atoll::io::outline::read_outline_file(&repo_root().join("samples/liberty/outline.geojson"))
+            .expect("outline");
+    let truth_enu = MultiPolygon(
+        truth
+            .0
+            .iter()
+            .map(|p| lonlat_polygon_to_enu(p, &frame))
+            .collect(),
+    );
+    let measured = MultiPolygon(measured);
+    let inter = measured.intersection(&truth_enu).unsigned_area();
+    let union = measured.union(&truth_enu).unsigned_area();
+    let iou = inter / union;
+    eprintln!("IoU with the true outline: {iou:.4}");
+    assert!(iou >= 0.95, "IoU with the true outline {iou:.4}");
+
+    // Grid (headline), planar polygon and geodesic areas agree within 0.5 %.
+    let grid = report["area_m2"].as_f64().unwrap();
+    let planar = report["coastline"]["area_m2"].as_f64().unwrap();
+    let geodesic = report["geodesic"]["area_m2"].as_f64().unwrap();
+    assert!(
+        (planar / grid - 1.0).abs() < 0.005,
+        "planar {planar} vs grid {grid}"
+    );
+    assert!(
+        (geodesic / grid - 1.0).abs() < 0.005,
+        "geodesic {geodesic} vs grid {grid}"
+    );
+    // The headline length says its ruler, and lengths shrink as the ruler grows.
+    let rulers = report["coastline"]["rulers"].as_array().unwrap();
+    let lengths: Vec<f64> = rulers
+        .iter()
+        .map(|r| r["length_m"].as_f64().unwrap())
+        .collect();
+    assert!(
+        lengths.windows(2).all(|w| w[1] <= w[0] * 1.001),
+        "{lengths:?}"
+    );
+    assert!(report["coastline"]["headline_ruler_m"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn report_with_products_matches_its_schema() {
+    let (_, out) = clean_run();
+    let report = read_json(&out.join("report.json"));
+    let schema = read_json(&repo_root().join("schemas/report.schema.json"));
+    let validator = jsonschema::validator_for(&schema).expect("schema compiles");
+    let errors: Vec<String> = validator
+        .iter_errors(&report)
+        .map(|e| e.to_string())
+        .collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    assert_eq!(
+        report["products"]["crs"], "EPSG:32618",
+        "Liberty Island is in UTM zone 18N"
+    );
+    for f in report["products"]["files"].as_array().unwrap() {
+        let path = out.join(f.as_str().unwrap());
+        assert!(
+            path.metadata().map(|m| m.len() > 0).unwrap_or(false),
+            "{}",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn report_html_is_self_contained() {
+    let (_, out) = clean_run();
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("<svg"), "inline figures");
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "no network references"
+    );
+    assert!(html.contains("data:image/png;base64,"), "embedded images");
+}
+
+#[test]
+fn no_products_writes_only_the_report() {
+    let (scene, _) = clean_run();
+    let h = Harness::new();
+    let out = h.path("only-report");
+    h.atoll([
+        "run".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+        "--no-products".as_ref(),
+    ])
+    .success();
+    assert_eq!(common::files_below(&out), vec!["report.json".to_string()]);
+    assert!(read_json(&out.join("report.json"))["products"].is_null());
+}
+
+/// Runs a GDAL tool, or returns `None` (with a note) when it is not installed.
+fn gdal(tool: &str, args: &[&str]) -> Option<String> {
+    match Command::new(tool).args(args).output() {
+        Ok(o) => {
+            assert!(
+                o.status.success(),
+                "{tool} failed: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            Some(String::from_utf8_lossy(&o.stdout).into_owned())
+        }
+        Err(_) => {
+            eprintln!("note: {tool} not installed (Debian gdal-bin); GDAL checks skipped");
+            None
+        }
+    }
+}
+
+#[test]
+fn gdal_reads_the_rasters_on_the_right_utm_grid() {
+    let (_, out) = clean_run();
+    let report = read_json(&out.join("report.json"));
+    let products = &report["products"];
+    for name in ["heightmap.tif", "footprint.tif", "orthophoto.tif"] {
+        let path = out.join(name);
+        let Some(text) = gdal("gdalinfo", &["-json", path.to_str().unwrap()]) else {
+            return;
+        };
+        let info: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let wkt = info["coordinateSystem"]["wkt"].as_str().unwrap_or_default();
+        assert!(
+            wkt.contains("ID[\"EPSG\",32618]"),
+            "{name}: CRS is EPSG:32618: {wkt}"
+        );
+        let gt: Vec<f64> = info["geoTransform"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let cell = products["cell_size_m"].as_f64().unwrap();
+        assert!(
+            (gt[1] - cell).abs() < 1e-9 && (gt[5] + cell).abs() < 1e-9,
+            "{name}: {gt:?}"
+        );
+        assert_eq!(gt[2], 0.0);
+        assert_eq!(gt[4], 0.0);
+        let size = info["size"].as_array().unwrap();
+        assert_eq!(
+            size[0].as_u64().unwrap(),
+            products["cols"].as_u64().unwrap()
+        );
+        assert_eq!(
+            size[1].as_u64().unwrap(),
+            products["rows"].as_u64().unwrap()
+        );
+        if name == "heightmap.tif" {
+            let band = &info["bands"][0];
+            assert_eq!(band["type"], "Float32");
+            assert!(band["noDataValue"].is_string() || band["noDataValue"].is_number());
+        }
+    }
+}
+
+#[test]
+fn ogr_reads_the_coastline_in_crs84() {
+    let (_, out) = clean_run();
+    let path = out.join("coastline.geojson");
+    let Some(text) = gdal("ogrinfo", &["-al", "-so", path.to_str().unwrap()]) else {
+        return;
+    };
+    assert!(text.contains("Geometry: Polygon"), "{text}");
+    assert!(text.contains("Feature Count: 1"), "{text}");
+    assert!(text.contains("ID[\"EPSG\",4326]"), "{text}");
+    assert!(
+        text.contains("Data axis to CRS axis mapping: 2,1"),
+        "lon/lat order: {text}"
+    );
+    assert!(text.contains("area_m2: Real"), "{text}");
+}
