@@ -37,6 +37,7 @@ use geo::{Area, Euclidean, Length, MultiPolygon, Polygon};
 use thiserror::Error;
 
 pub mod assemble;
+mod boxindex;
 pub mod march;
 pub mod richardson;
 pub mod smooth;

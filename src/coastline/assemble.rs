@@ -1,5 +1,6 @@
 //! Rings into polygons: exteriors, their holes, specks dropped.
 
+use super::boxindex::BoxIndex;
 use geo::{Coord, LineString, Polygon};
 
 /// Signed area of an open ring (first point not repeated), positive when counter-clockwise.
@@ -71,15 +72,15 @@ pub fn assemble(rings: Vec<Vec<[f64; 2]>>, min_area_m2: f64) -> Vec<Polygon<f64>
         }
     }
     let mut owned: Vec<Vec<Vec<[f64; 2]>>> = vec![Vec::new(); exteriors.len()];
+    let boxes: Vec<[f64; 4]> = exteriors.iter().map(|e| e.2).collect();
+    let index = BoxIndex::new(&boxes);
     for (hole, hb) in holes {
         let p = hole[0];
-        let owner = exteriors
-            .iter()
-            .enumerate()
-            .filter(|(_, (_, _, eb))| contains_bbox(eb, &hb))
-            .filter(|(_, (ring, _, _))| point_in_ring(p, ring))
-            .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
-            .map(|(k, _)| k);
+        let owner = index
+            .candidates(p)
+            .filter(|&k| contains_bbox(&exteriors[k].2, &hb))
+            .filter(|&k| point_in_ring(p, &exteriors[k].0))
+            .min_by(|&a, &b| exteriors[a].1.total_cmp(&exteriors[b].1));
         if let Some(k) = owner {
             owned[k].push(hole);
         }

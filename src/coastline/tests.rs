@@ -48,6 +48,10 @@ fn disc_area_and_perimeter() {
         let (ea, ep) = (PI * r * r, 2.0 * PI * r);
         assert!((a - ea).abs() < area_tol * ea, "ss {ss}: area {a} vs {ea}");
         assert!((p - ep).abs() < 0.02 * ep, "ss {ss}: perimeter {p} vs {ep}");
+        eprintln!(
+            "disc ss {ss}: area {a:.1} (πr² {ea:.1}), perimeter {p:.2} (2πr {ep:.2}), {:?}, {:?}",
+            coast.smoothing, coast.lengths
+        );
         // Smoothing removed the chamfer excess of the trace.
         let traced = march::march(&disc_field(r, 2.0, ss), 0.5);
         let tp: f64 = traced[0]
@@ -56,6 +60,7 @@ fn disc_area_and_perimeter() {
             .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
             .sum();
         assert!((p - ep).abs() <= (tp - ep).abs(), "{p} vs traced {tp}");
+        eprintln!("disc ss {ss}: traced perimeter {tp:.2}");
         assert!((coast.headline.ruler_m - 5.0).abs() < 1e-12);
         let d = coast.fractal_dimension.unwrap();
         assert!((d - 1.0).abs() < 0.03, "disc D {d}");
@@ -394,14 +399,18 @@ fn bad_input_is_an_error() {
 fn timing_1000_by_1000() {
     let shape = blob(900.0, 3, 4000);
     let spec = grid_around([-1000.0; 2], [1000.0; 2], 2.0, 0);
-    let mut field = rasterise(spec, 2, in_ring(&shape));
-    add_noise(&mut field, 0.2, 1);
-    for (name, target) in [
-        ("level 0.5", None),
-        ("target area", Some(PI * 900f64.powi(2))),
+    let clean = rasterise(spec, 2, in_ring(&shape));
+    for (name, target, noise) in [
+        ("level 0.5", None, 0.2),
+        ("target area", Some(PI * 900f64.powi(2)), 0.2),
+        ("level 0.5, noise 0.6", None, 0.6),
+        ("level 0.5, noise 0.6, all specks", None, -0.6),
     ] {
+        let mut field = clean.clone();
+        add_noise(&mut field, f32::abs(noise), 1);
         let cfg = CoastlineConfig {
             target_area_m2: target,
+            min_area_m2: if noise < 0.0 { 0.0 } else { 25.0 },
             ..CoastlineConfig::default()
         };
         let t = std::time::Instant::now();

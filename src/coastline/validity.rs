@@ -7,7 +7,8 @@
 //! exteriors are counter-clockwise and holes clockwise. Segment pairs are found with a uniform
 //! bucket grid, so the check is about linear in the number of vertices.
 
-use super::assemble::point_in_ring;
+use super::assemble::{bbox, point_in_ring};
+use super::boxindex::BoxIndex;
 use geo::kernels::{Kernel, Orientation, RobustKernel};
 use geo::{Coord, LineString, Polygon};
 use std::collections::BTreeSet;
@@ -123,32 +124,33 @@ fn placement(polygons: &[Polygon<f64>], out: &mut Vec<Invalidity>) {
         .iter()
         .map(|p| rings_of(p).map(open).collect())
         .collect();
-    let boxes: Vec<[f64; 4]> = opened
+    let ext_boxes: Vec<[f64; 4]> = opened
         .iter()
-        .map(|r| super::assemble::bbox(r.first().map_or(&[][..], |v| v)))
+        .map(|r| bbox(r.first().map_or(&[][..], |v| v)))
         .collect();
+    let exteriors = BoxIndex::new(&ext_boxes);
     for (pi, rings) in opened.iter().enumerate() {
         let Some(ext) = rings.first() else { continue };
-        for (hi, hole) in rings.iter().enumerate().skip(1) {
+        let holes = &rings[1..];
+        let hole_boxes: Vec<[f64; 4]> = holes.iter().map(|h| bbox(h)).collect();
+        let hole_index = BoxIndex::new(&hole_boxes);
+        for (hi, hole) in holes.iter().enumerate() {
             let Some(&p) = hole.first() else { continue };
-            let nested = rings
-                .iter()
-                .enumerate()
-                .skip(1)
-                .any(|(k, other)| k != hi && point_in_ring(p, other));
+            let nested = hole_index
+                .candidates(p)
+                .any(|k| k != hi && point_in_ring(p, &holes[k]));
             if !point_in_ring(p, ext) || nested {
-                out.push(Invalidity::HolePlacement((pi, hi)));
+                out.push(Invalidity::HolePlacement((pi, hi + 1)));
             }
         }
         let Some(&p) = ext.first() else { continue };
-        for (qi, other) in opened.iter().enumerate() {
-            let b = &boxes[qi];
-            let in_box = p[0] >= b[0] && p[0] <= b[2] && p[1] >= b[1] && p[1] <= b[3];
-            if qi == pi || !in_box {
-                continue;
-            }
+        for qi in exteriors.candidates(p) {
+            let other = &opened[qi];
             let Some(oext) = other.first() else { continue };
-            if point_in_ring(p, oext) && !other.iter().skip(1).any(|h| point_in_ring(p, h)) {
+            if qi != pi
+                && point_in_ring(p, oext)
+                && !other.iter().skip(1).any(|h| point_in_ring(p, h))
+            {
                 out.push(Invalidity::Overlap(pi, qi));
             }
         }
