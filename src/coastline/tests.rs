@@ -269,6 +269,7 @@ fn richardson_square_circle_koch() {
     let l = richardson([k.exterior()], &[5.0, 10.0, 20.0, 40.0, 80.0, 160.0]).unwrap();
     let d = fractal_dimension(&l).unwrap();
     assert!((d - 4f64.ln() / 3f64.ln()).abs() < 0.05, "Koch D {d}");
+    eprintln!("Koch D {d:.4}");
 }
 
 #[test]
@@ -296,8 +297,21 @@ fn liberty_iou_at_2_to_4_m_cells() {
                 .map(|c| [c.x, c.y])
                 .collect();
             assert!(point_in_ring([50.0, -50.0], &ext));
+            let raw_cfg = CoastlineConfig {
+                smoothing: SmoothConfig {
+                    iterations: 0,
+                    ..SmoothConfig::default()
+                },
+                ..CoastlineConfig::default()
+            };
+            let raw = iou(&trace(&field, &raw_cfg).unwrap().multipolygon(), &truth);
+            assert!(v >= raw - 0.002, "smoothing lost IoU: {v} vs traced {raw}");
             eprintln!(
-                "liberty cell {cell} ss {ss}: IoU {v:.4} {:?}",
+                "liberty cell {cell} ss {ss}: IoU {v:.4} (traced {raw:.4}), area {:.0} grid {:.0}, \
+                 perimeter {:.1}, {:?}",
+                coast.area_m2(),
+                coast.grid_area_m2,
+                coast.perimeter_m(),
                 coast.smoothing
             );
         }
