@@ -192,22 +192,62 @@ fn no_products_writes_only_the_report() {
     assert!(read_json(&out.join("report.json"))["products"].is_null());
 }
 
-/// Runs a GDAL tool, or returns `None` (with a note) when it is not installed.
-fn gdal(tool: &str, args: &[&str]) -> Option<String> {
+/// Runs an independent checker, or returns `None` (with a note) when it is not installed.
+/// With `ATOLL_REQUIRE_TOOLS=1` (set by `.ci/run`) a missing tool fails the test instead.
+fn external(tool: &str, args: &[&str], install: &str) -> Option<String> {
+    let require = std::env::var("ATOLL_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
     match Command::new(tool).args(args).output() {
-        Ok(o) => {
-            assert!(
-                o.status.success(),
-                "{tool} failed: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-            Some(String::from_utf8_lossy(&o.stdout).into_owned())
+        Ok(o) if o.status.success() => Some(String::from_utf8_lossy(&o.stdout).into_owned()),
+        Ok(o) if !require && String::from_utf8_lossy(&o.stderr).contains("ModuleNotFoundError") => {
+            eprintln!("note: {install} missing; independent check skipped");
+            None
         }
-        Err(_) => {
-            eprintln!("note: {tool} not installed (Debian gdal-bin); GDAL checks skipped");
+        Ok(o) => panic!("{tool} failed: {}", String::from_utf8_lossy(&o.stderr)),
+        Err(e) => {
+            assert!(!require, "{tool} is required here ({install}): {e}");
+            eprintln!("note: {tool} not installed ({install}); independent check skipped");
             None
         }
     }
+}
+
+fn gdal(tool: &str, args: &[&str]) -> Option<String> {
+    external(tool, args, "Debian gdal-bin")
+}
+
+#[test]
+fn shapely_and_pyproj_agree_on_iou_and_geodesic_area() {
+    let (_, out) = clean_run();
+    let report = read_json(&out.join("report.json"));
+    let script = repo_root().join("tests/check_coastline.py");
+    let outline = repo_root().join("samples/liberty/outline.geojson");
+    let coast = out.join("coastline.geojson");
+    let Some(text) = external(
+        "python3",
+        &[
+            script.to_str().unwrap(),
+            coast.to_str().unwrap(),
+            outline.to_str().unwrap(),
+        ],
+        "PyPI shapely and pyproj",
+    ) else {
+        return;
+    };
+    let check: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
+    assert_eq!(check["valid"], true, "shapely finds the coastline valid");
+    assert!(check["iou"].as_f64().unwrap() >= 0.95, "{check}");
+    let ours = report["geodesic"]["area_m2"].as_f64().unwrap();
+    let theirs = check["geodesic_area_m2"].as_f64().unwrap();
+    assert!(
+        (ours / theirs - 1.0).abs() < 1e-6,
+        "geodesic area {ours} vs pyproj {theirs}"
+    );
+    let ours = report["geodesic"]["perimeter_m"].as_f64().unwrap();
+    let theirs = check["geodesic_perimeter_m"].as_f64().unwrap();
+    assert!(
+        (ours / theirs - 1.0).abs() < 1e-6,
+        "geodesic perimeter {ours} vs pyproj {theirs}"
+    );
 }
 
 #[test]
