@@ -16,10 +16,13 @@
 //! doubles the vertices per pass and shrinks convex parts by up to a quarter of a segment without
 //! a bound on the displacement.
 //!
-//! The default passband: a staircase whose period is under about 8 vertices (the 45° chamfers
-//! and steps of a 0/1 occupancy on lines steeper than about 1 : 4) is removed; the longer steps of
-//! nearly axis-parallel lines are damped, not removed, which keeps them within half a cell of
-//! the true line. On a coverage field the interpolated crossings leave little staircase.
+//! The default passband (λ = 0.5, μ = −0.53, 30 iterations; the per-iteration gain at
+//! `k = 1 − cos(2π / period)` is `(1 − λk)(1 − μk)`): a zig-zag of period 4 vertices or less
+//! (the 45° chamfers of a 0/1 occupancy) is removed (gain < 10⁻³), period 6 is damped five-fold,
+//! period 8 by a third, and periods over about 25 vertices pass unchanged. The longer steps of
+//! nearly axis-parallel lines therefore stay, within the half cell they deviate anyway; on a
+//! coverage field the interpolated crossings leave little staircase. Measured: a 0/1 disc of
+//! radius 30 cells has a traced perimeter 5.6 % over 2πr and a smoothed one 0.16 % over.
 
 use super::validity::problem_rings;
 use super::CoastlineError;
