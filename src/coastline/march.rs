@@ -1,5 +1,12 @@
 //! Marching squares with consistent saddles and land on the left.
 //!
+//! Accuracy on a coverage field: where the coast crosses a fractional cell next to a full or
+//! empty one, linear interpolation puts the crossing up to 0.086 cell off along the edge
+//! (`(a − ½)(1 − a) / a` for coverage `a`), with no bias over coast positions; coasts within
+//! 25° of the edge's direction (many fractional cells in a row) stay within 0.015 cell (measured
+//! on exact coverages). Perpendicular to the coast this is at most 0.086 cell. (A mass-conserving crossing
+//! `t = a + b − ½` is exact for coasts across the edge but poor for coasts along it; not used.)
+//!
 //! The field is sampled at cell centres and padded with one ring of sea (value 0) so every
 //! contour closes. Each square of four neighbouring centres gets directed segments from the
 //! edge where land is left (walking the square counter-clockwise) to an edge where land is

@@ -443,3 +443,36 @@ fn timing_1000_by_1000() {
         );
     }
 }
+
+#[test]
+fn coverage_crossing_sits_at_sub_cell_accuracy() {
+    // Land fraction of a rectangle whose east coast is at x = 37.3 m on 2 m cells: the traced
+    // east edge must sit on it, not on a cell boundary.
+    let spec = GridSpec {
+        origin_x_m: 0.0,
+        origin_y_m: 0.0,
+        cell_size_m: 2.0,
+        cols: 30,
+        rows: 30,
+    };
+    let mut f = Raster::filled(spec, 0.0f32);
+    for r in 3..27 {
+        for c in 3..30 {
+            let x0 = c as f64 * 2.0;
+            f.data[spec.index(c, r)] = ((37.3 - x0) / 2.0).clamp(0.0, 1.0) as f32;
+        }
+    }
+    let rings = march::march(&f, 0.5);
+    assert_eq!(rings.len(), 1);
+    let east: Vec<_> = rings[0]
+        .iter()
+        .filter(|p| p[0] > 30.0 && p[1] > 12.0 && p[1] < 44.0)
+        .collect();
+    assert!(east.len() > 10);
+    // Linear interpolation between a fractional and a full or empty cell is off by at most
+    // (a − ½)(1 − a)/a ≤ 0.086 cell along the edge (unbiased over coast positions); cell-edge
+    // snapping would be up to 0.5 cell off.
+    for p in east {
+        assert!((p[0] - 37.3).abs() < 0.086 * 2.0, "{p:?}");
+    }
+}
