@@ -22,7 +22,7 @@ mod preview;
 #[cfg(test)]
 mod tests;
 
-pub use preview::heightmap_png;
+pub use preview::{heightmap_png, preview_range};
 
 use crate::geodesy::LocalFrame;
 use crate::raster::{GridSpec, Raster};

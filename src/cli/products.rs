@@ -2,6 +2,7 @@
 //! cloud and report.html, all through the staged output folder.
 
 use anyhow::{Context, Result};
+use atoll::coastline::divider_length;
 use atoll::export::GisProducts;
 use atoll::io::coastline_geojson::{
     write_coastline_geojson, CoastlineCollectionMeta, CoastlineFeature, CoastlineGeojsonConfig,
@@ -14,7 +15,7 @@ use atoll::io::las::{encode_las, LasCompression};
 use atoll::io::output::StagedOutput;
 use atoll::io::report::{ProductsReport, Report, ATOLL_VERSION};
 use atoll::measure::Measurement;
-use atoll::products::heightmap_png;
+use atoll::products::{heightmap_png, preview_range};
 use atoll::raster::Raster;
 use atoll::utm::to_utm;
 use geo::{Coord, CoordsIter};
@@ -55,7 +56,11 @@ pub fn write_products(
             },
             polygon_enu: island.polygon.clone(),
             area_m2: island.area_m2,
-            perimeter_m: island.perimeter_m,
+            // The feature's length at the headline ruler, like report.json's coastline length.
+            perimeter_m: std::iter::once(island.polygon.exterior())
+                .chain(island.polygon.interiors())
+                .map(|ring| divider_length(ring, coast.headline.ruler_m).1)
+                .sum(),
             ruler_m: coast.headline.ruler_m,
             cell_size_m: coast.cell_size_m,
         })
@@ -123,10 +128,6 @@ pub fn write_products(
             );
         }
     }
-    let finite = p.height_m.data.iter().filter(|h| h.is_finite());
-    let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), h| {
-        (lo.min(*h), hi.max(*h))
-    });
     let html = HtmlReport {
         island_name: name.to_string(),
         source_scene: scene.to_string(),
@@ -147,7 +148,7 @@ pub fn write_products(
             frame_label: format!("{} (EPSG:{epsg})", p.zone.name()),
         }),
         heightmap_png: Some(height_png),
-        height_range_m: (lo <= hi).then(|| [f64::from(lo), f64::from(hi)]),
+        height_range_m: preview_range(&p.height_m).map(|[lo, hi]| [f64::from(lo), f64::from(hi)]),
         height_datum: "metres above the observed sea surface".to_string(),
         residuals_m: report.alignment.residuals_m.clone(),
         dropped_frames: report.alignment.frames_dropped.clone(),

@@ -1,12 +1,39 @@
-//! The grayscale height-map preview (as in the paper): heights min..max → 0..255, north up,
-//! nodata transparent.
+//! The grayscale height-map preview (as in the paper): heights → 0..255, north up, nodata
+//! transparent. The stretch runs from the 1st to the 99th percentile of the heights, so a few
+//! floaters or noisy cells do not flatten the whole picture into one gray.
 
 use super::ProductsError;
 use crate::raster::Raster;
 
-/// PNG bytes (8-bit gray + alpha) of a height raster (metres, NaN = nodata): the lowest height is
-/// black, the highest white, nodata fully transparent; the first image row is the northern-most.
-/// A raster whose heights are all equal comes out mid-gray.
+/// The preview's stretch: the 1st and 99th percentiles (nearest rank) of the finite heights,
+/// metres; `None` when there is none. With fewer than 51 heights these are the minimum and maximum.
+///
+/// ```
+/// use atoll::products::preview_range;
+/// use atoll::raster::{GridSpec, Raster};
+/// let spec = GridSpec { origin_x_m: 0.0, origin_y_m: 0.0, cell_size_m: 1.0, cols: 3, rows: 1 };
+/// let r = Raster { spec, data: vec![2.0, f32::NAN, 5.0] };
+/// assert_eq!(preview_range(&r), Some([2.0, 5.0])); // metres
+/// ```
+pub fn preview_range(heights: &Raster<f32>) -> Option<[f32; 2]> {
+    let mut v: Vec<f32> = heights
+        .data
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_unstable_by(f32::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    Some([at(0.01), at(0.99)])
+}
+
+/// PNG bytes (8-bit gray + alpha) of a height raster (metres, NaN = nodata): heights at or below
+/// the 1st percentile are black, at or above the 99th white ([`preview_range`]), nodata fully
+/// transparent; the first image row is the northern-most. A raster whose heights are all equal
+/// comes out mid-gray.
 ///
 /// ```
 /// use atoll::products::heightmap_png;
@@ -28,10 +55,7 @@ pub fn heightmap_png(heights: &Raster<f32>) -> Result<Vec<u8>, ProductsError> {
             g.rows
         )));
     }
-    let finite = heights.data.iter().copied().filter(|v| v.is_finite());
-    let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
-        (a.min(v), b.max(v))
-    });
+    let [lo, hi] = preview_range(heights).unwrap_or([0.0, 0.0]);
     let mut pixels = Vec::with_capacity(g.len() * 2);
     for row in heights.data.chunks_exact(g.cols).rev() {
         for &v in row {
