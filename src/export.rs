@@ -63,6 +63,8 @@ pub struct GisProducts {
     pub datum: HeightDatum,
     /// UTM rasters and points.
     pub products: Products,
+    /// Colours of the island points, in the order of `products.points_utm`.
+    pub island_colors: Option<Vec<[u8; 3]>>,
 }
 
 /// Georeferences a measurement: traces the coastline on the robust area's coverage grid (at the
@@ -98,18 +100,13 @@ pub fn export(m: &Measurement, cfg: &ExportConfig) -> Result<GisProducts, Export
         geodesic_perimeter_m += perimeter;
     }
     let datum = sea_surface(m);
-    let island_points: Vec<[f32; 3]> = selected(&m.aligned_cloud.positions, &m.island);
-    let island_colors: Option<Vec<[u8; 3]>> = m
-        .aligned_cloud
-        .colors
-        .as_ref()
-        .map(|c| selected(c, &m.island));
+    let island = m.aligned_cloud.select(&m.island);
     let cell = cfg
         .raster_cell_size_m
         .unwrap_or_else(|| (m.paper.cell_size_m * 100.0).round().max(5.0) / 100.0);
     let products = build_products(
-        &island_points,
-        island_colors.as_deref(),
+        &island.positions,
+        island.colors.as_deref(),
         &frame,
         &coastline.multipolygon(),
         datum.offset_m,
@@ -126,16 +123,8 @@ pub fn export(m: &Measurement, cfg: &ExportConfig) -> Result<GisProducts, Export
         geodesic_perimeter_m,
         datum,
         products,
+        island_colors: island.colors,
     })
-}
-
-fn selected<T: Copy>(values: &[T], keep: &[bool]) -> Vec<T> {
-    values
-        .iter()
-        .zip(keep)
-        .filter(|(_, k)| **k)
-        .map(|(v, _)| *v)
-        .collect()
 }
 
 /// The observed sea surface: the median height of the points that no view marks as island but

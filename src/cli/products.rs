@@ -93,19 +93,17 @@ pub fn write_products(
     };
     let height_png = heightmap_png(&p.height_m)?;
     output.write("heightmap.png", |w| w.write_all(&height_png))?;
-    let colors: Option<Vec<[u8; 3]>> = m.aligned_cloud.colors.as_ref().map(|c| {
-        c.iter()
-            .zip(&m.island)
-            .filter(|(_, k)| **k)
-            .map(|(v, _)| *v)
-            .collect()
-    });
     let island_utm: Vec<[f64; 3]> = p
         .points_utm
         .iter()
         .map(|q| [q[0], q[1], q[2] - gis.datum.offset_m])
         .collect();
-    let laz = encode_las(&island_utm, colors.as_deref(), epsg, LasCompression::Laz)?;
+    let laz = encode_las(
+        &island_utm,
+        gis.island_colors.as_deref(),
+        epsg,
+        LasCompression::Laz,
+    )?;
     output.write("island.laz", |w| w.write_all(&laz))?;
 
     let g = &p.grid;
