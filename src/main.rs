@@ -26,6 +26,10 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Measure from explicit tracking, reconstruction and masks paths.
     Measure(cli::measure::MeasureArgs),
+    /// Find an island by name in the offline gazetteer.
+    Locate(cli::locate::LocateArgs),
+    /// Plan a Google Earth Studio orbit (.esp) around an island.
+    Plan(cli::plan::PlanArgs),
     /// Write a synthetic island scene (GES tracking, Pi-Long reconstruction, masks, truth).
     Synth(cli::synth::SynthArgs),
 }
@@ -46,6 +50,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => cli::run::run(args, &ui),
         Command::Measure(args) => cli::measure::run(args, &ui),
+        Command::Locate(args) => cli::locate::run(args, &ui),
+        Command::Plan(args) => cli::plan::run(args, &ui),
         Command::Synth(args) => cli::synth::run(args, &ui),
     };
     match result {

@@ -1,7 +1,9 @@
 //! Command-line glue: one file per subcommand. Each parses its clap arguments, turns them into a
 //! validated library configuration, runs the library and reports.
 
+pub mod locate;
 pub mod measure;
+pub mod plan;
 pub mod products;
 pub mod run;
 pub mod synth;

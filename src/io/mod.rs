@@ -2,6 +2,7 @@
 //! `Read`, writers over `Write`; the `*_file` helpers attach the path to every error.
 
 pub mod coastline_geojson;
+pub mod esp;
 pub mod geotiff;
 pub mod ges;
 pub mod html;
