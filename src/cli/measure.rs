@@ -9,8 +9,7 @@ use atoll::export::{export, ExportConfig};
 use atoll::geodesy::Geodetic;
 use atoll::io::report::{write_report, CoastlineReport, GeodesicReport, InputInfo, Inputs, Report};
 use atoll::io::{ges, masks, output::StagedOutput, pilong};
-use atoll::mask::Mask;
-use atoll::measure::{measure, MaskSource, MeasureConfig, ProjectWith, TrackedCamera};
+use atoll::measure::{measure, MeasureConfig, ProjectWith, TrackedCamera};
 use atoll::vote::{VoteConfig, VoteRule, ZBufferCell};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -239,22 +238,6 @@ fn parse_origin(s: &str) -> Result<Geodetic, UsageError> {
     })
 }
 
-/// Masks read from files on demand.
-struct MaskFiles(Vec<PathBuf>);
-
-impl MaskSource for MaskFiles {
-    fn len(&self) -> usize {
-        self.0.len()
-    }
-    fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
-        let path = self
-            .0
-            .get(index)
-            .ok_or_else(|| format!("no mask for frame {index}"))?;
-        Ok(masks::read_mask_file(path)?)
-    }
-}
-
 /// The paths of one measurement.
 pub struct MeasurePaths<'a> {
     /// Tracking JSON.
@@ -294,7 +277,8 @@ pub fn measure_to(
     let mut output = StagedOutput::create(paths.out).context("creating the output folder")?;
     let tracking = ges::read_tracking_file(paths.tracking)?;
     let reconstruction = pilong::read_reconstruction_dir(paths.reconstruction)?;
-    let mask_paths = masks::list_masks(paths.masks)?;
+    let masks_source = masks::MaskFiles::from_dir(paths.masks)?;
+    let mask_paths = masks_source.paths().to_vec();
     let read_s = start.elapsed().as_secs_f64();
     log::info!(
         "read {} frames, {} poses, {} points, {} masks in {read_s:.2} s",
@@ -315,7 +299,6 @@ pub fn measure_to(
         .collect();
     let bar = ui.progress(tracked.len() as u64, "voting");
     let progress = |_: &str, done: u64, _: u64| bar.set_position(done);
-    let masks_source = MaskFiles(mask_paths.clone());
     let m = measure(
         &tracked,
         &reconstruction.poses,

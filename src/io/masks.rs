@@ -244,6 +244,52 @@ fn natural_cmp(a: &str, b: &str) -> Ordering {
     }
 }
 
+/// Mask files read one at a time, on demand, in the given order: the measurement's
+/// [`MaskSource`](crate::measure::MaskSource) for a folder of PNGs.
+///
+/// ```no_run
+/// use atoll::io::masks::MaskFiles;
+/// use atoll::measure::MaskSource;
+/// let masks = MaskFiles::from_dir(std::path::Path::new("scene/masks")).unwrap();
+/// let first = masks.mask(0).unwrap(); // decoded only now
+/// # let _ = first;
+/// ```
+#[derive(Debug, Clone)]
+pub struct MaskFiles {
+    paths: Vec<PathBuf>,
+}
+
+impl MaskFiles {
+    /// The masks at `paths`, frame `i` at `paths[i]`.
+    pub fn new(paths: Vec<PathBuf>) -> MaskFiles {
+        MaskFiles { paths }
+    }
+
+    /// The mask PNGs of a folder in natural name order ([`list_masks`]).
+    pub fn from_dir(dir: &Path) -> Result<MaskFiles, InputError> {
+        Ok(MaskFiles::new(list_masks(dir)?))
+    }
+
+    /// The files, in frame order.
+    pub fn paths(&self) -> &[PathBuf] {
+        &self.paths
+    }
+}
+
+impl crate::measure::MaskSource for MaskFiles {
+    fn len(&self) -> usize {
+        self.paths.len()
+    }
+
+    fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
+        let path = self
+            .paths
+            .get(index)
+            .ok_or_else(|| format!("no mask for frame {index}"))?;
+        Ok(read_mask_file(path)?)
+    }
+}
+
 /// The `*.png` files (extension in any case) of `dir`, in natural name order, so that
 /// `frame_2.png` comes before `frame_10.png` (zero-padded names keep their order). Fails when
 /// the folder cannot be read or holds no PNG.
