@@ -3,8 +3,9 @@
 
 use super::world::World;
 use super::{OrbitConfig, OrbitMode, SynthError};
-use crate::camera::{Camera, Intrinsics, Pose};
-use nalgebra::{Matrix3, Vector3};
+use crate::camera::{Camera, Intrinsics};
+use crate::plan::framing::{closest_framing, ring_cameras};
+use nalgebra::Vector3;
 use serde::Serialize;
 
 /// The planned orbit: cameras in ENU (OpenCV axes) and the geometry that produced them.
@@ -33,23 +34,9 @@ pub struct OrbitGeometry {
     pub altitude_range_m: [f64; 2],
 }
 
-/// Camera-to-world rotation of a camera at `centre` looking at `target` with the world's z up:
-/// columns x right, y down, z forward (OpenCV). `None` when looking straight up or down.
-///
-/// ```
-/// use atoll::synth::orbit::look_at;
-/// use nalgebra::Vector3;
-/// // South of the target, level: looking north, right is east, down is −up.
-/// let r = look_at(&Vector3::new(0.0, -100.0, 0.0), &Vector3::zeros()).unwrap();
-/// assert!((r.column(0) - Vector3::x()).norm() < 1e-12);
-/// assert!((r.column(1) + Vector3::z()).norm() < 1e-12);
-/// ```
-pub fn look_at(centre: &Vector3<f64>, target: &Vector3<f64>) -> Option<Matrix3<f64>> {
-    let forward = (target - centre).try_normalize(1e-12)?;
-    let right = forward.cross(&Vector3::z()).try_normalize(1e-9)?;
-    let down = forward.cross(&right);
-    Some(Matrix3::from_columns(&[right, down, forward]))
-}
+/// The look-at rotation (re-exported from [`crate::plan::framing`], where the framing shared
+/// with `atoll plan` lives).
+pub use crate::plan::framing::look_at;
 
 /// Altitude factor of frame `i` of `n` (relative to the base height above the target).
 fn altitude_factor(mode: OrbitMode, variation: f64, i: usize, n: usize) -> f64 {
@@ -71,38 +58,9 @@ fn cameras(
     height: f64,
 ) -> Option<Vec<Camera>> {
     let k = Intrinsics::from_vertical_fov(cfg.fov_vertical_deg, cfg.width, cfg.height);
-    (0..cfg.frames)
-        .map(|i| {
-            let phi = 2.0 * std::f64::consts::PI * i as f64 / cfg.frames as f64;
-            let f = altitude_factor(cfg.mode, cfg.altitude_variation, i, cfg.frames);
-            let centre = target + Vector3::new(radius * phi.sin(), -radius * phi.cos(), height * f);
-            let rotation = look_at(&centre, target)?;
-            Some(Camera {
-                intrinsics: k,
-                pose: Pose { rotation, centre },
-            })
-        })
-        .collect()
-}
-
-/// Largest normalised image coordinate of `points` over all cameras (1 = frame edge; ∞ when
-/// a point is behind a camera).
-fn worst_extent(cams: &[Camera], points: &[Vector3<f64>]) -> f64 {
-    let mut worst: f64 = 0.0;
-    for cam in cams {
-        let k = &cam.intrinsics;
-        let (hx, hy) = (k.cx / k.fx, k.cy / k.fy);
-        for p in points {
-            let c = cam.pose.world_to_camera(p);
-            if c.z <= 1e-6 {
-                return f64::INFINITY;
-            }
-            worst = worst
-                .max((c.x / c.z / hx).abs())
-                .max((c.y / c.z / hy).abs());
-        }
-    }
-    worst
+    ring_cameras(k, target, radius, height, cfg.frames, |i| {
+        altitude_factor(cfg.mode, cfg.altitude_variation, i, cfg.frames)
+    })
 }
 
 /// Plans the orbit: radius and altitude from the configuration or, when absent, the closest
@@ -177,37 +135,22 @@ fn auto_distance(world: &World, cfg: &OrbitConfig, target: &Vector3<f64>, tilt: 
         target.y,
         world.heightfield.max_height_m,
     ));
-    let (s, c) = tilt.sin_cos();
-    let fits = |dist: f64| {
-        cameras(cfg, target, dist * s, dist * c)
-            .map(|cams| worst_extent(&cams, &points) <= cfg.fill)
-            .unwrap_or(false)
-    };
     let base = world
         .island_radius_m
         .max(world.heightfield.max_height_m)
         .max(1.0);
-    let (mut lo, mut hi) = (base * 0.05, base * 2.0);
-    while !fits(hi) && hi < base * 1e4 {
-        lo = hi;
-        hi *= 2.0;
-    }
-    for _ in 0..50 {
-        let mid = (lo * hi).sqrt();
-        if fits(mid) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    (hi * s, hi * c)
+    closest_framing(&points, base, cfg.fill, tilt, |r, h| {
+        cameras(cfg, target, r, h)
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::framing::worst_extent;
     use crate::synth::{build_world, WorldConfig};
     use geo::{polygon, MultiPolygon};
+    use nalgebra::Matrix3;
 
     fn world() -> World {
         let sq = polygon![(x: -74.046, y: 40.688), (x: -74.0434, y: 40.688),
