@@ -232,7 +232,7 @@ fn island_edge(extent_m: f64) -> Vec<Vector3<f64>> {
 }
 
 /// Fraction of the image covered by the projected bounding box of `points` (clipped to the
-/// image), 0 when a point is behind the camera.
+/// image); 1 when a point is behind the camera (the island spills past the frame).
 fn coverage(cam: &Camera, points: &[Vector3<f64>]) -> f64 {
     let k = &cam.intrinsics;
     let (w, h) = (f64::from(k.width), f64::from(k.height));
@@ -240,7 +240,7 @@ fn coverage(cam: &Camera, points: &[Vector3<f64>]) -> f64 {
     for p in points {
         let c = cam.pose.world_to_camera(p);
         if c.z <= 1e-6 {
-            return 0.0;
+            return 1.0;
         }
         let u = (k.fx * c.x / c.z + k.cx).clamp(0.0, w);
         let v = (k.fy * c.y / c.z + k.cy).clamp(0.0, h);
@@ -355,7 +355,13 @@ pub fn plan_orbit(site: &Site, cfg: &PlanConfig) -> Result<OrbitPlan, PlanError>
 
 fn warnings(plan: &OrbitPlan, cfg: &PlanConfig) -> Vec<String> {
     let mut w = Vec::new();
-    if plan.worst_extent > 1.0 {
+    if plan.worst_extent.is_infinite() {
+        w.push(format!(
+            "too close: parts of the island ({:.0} m across) are behind the cameras; raise \
+             --altitude or --radius",
+            plan.site.extent_m
+        ));
+    } else if plan.worst_extent > 1.0 {
         w.push(format!(
             "too close: the island ({:.0} m across) does not fit the frame (its edge reaches \
              {:.0}% of the half-frame); raise --altitude or --radius, or widen --fov",

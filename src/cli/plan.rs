@@ -1,11 +1,213 @@
-//! `atoll plan` (being written).
+//! `atoll plan (NAME | --lat LAT --lon LON) --out FILE.esp`: a Google Earth Studio orbit round an
+//! island, and its camera path as GeoJSON.
+
 use super::ui::Ui;
+use super::UsageError;
+use anyhow::Context;
+use atoll::gazetteer::{Gazetteer, Place};
+use atoll::io::esp::{write_esp, EspProject};
+use atoll::plan::{plan_orbit, preview::path_geojson, OrbitPlan, PlanConfig, Site};
+use std::path::{Path, PathBuf};
+
+/// Island size assumed with --lat/--lon when --extent is not given, metres.
+pub const DEFAULT_EXTENT_M: f64 = 500.0;
 
 /// Arguments of `atoll plan`.
 #[derive(Debug, clap::Args)]
-pub struct PlanArgs {}
+pub struct PlanArgs {
+    /// Island name, looked up in the embedded gazetteer (see `atoll locate`).
+    #[arg(conflicts_with_all = ["lat", "lon"])]
+    pub name: Option<String>,
+    /// Island centre latitude, degrees north (WGS 84), instead of a name.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lat: Option<f64>,
+    /// Island centre longitude, degrees east (WGS 84), instead of a name.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lon: Option<f64>,
+    /// Project file to write (.esp); the camera path goes to FILE.path.geojson beside it.
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// Orbit radius, metres from the island centre (default: frame the island).
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// Camera altitude above sea level, metres (default: frame the island).
+    #[arg(long)]
+    pub altitude: Option<f64>,
+    /// Number of rendered frames, evenly round one orbit.
+    #[arg(long, default_value_t = 90)]
+    pub frames: usize,
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 40.0)]
+    pub fov: f64,
+    /// View angle to the island centre off nadir, degrees (unless radius and altitude are both given).
+    #[arg(long, default_value_t = 55.0)]
+    pub tilt: f64,
+    /// Render size, WIDTHxHEIGHT pixels.
+    #[arg(long, default_value = "1920x1080", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Frames per second.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Island size, metres (with --lat/--lon: default 500 m; with a name: overrides the gazetteer's).
+    #[arg(long)]
+    pub extent: Option<f64>,
+    /// Extra gazetteer file (CSV with name,lat,lon columns, or GeoJSON), searched with the embedded one.
+    #[arg(long)]
+    pub gazetteer: Option<PathBuf>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("size {s:?} is not WIDTHxHEIGHT, e.g. 1920x1080");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w = w.trim().parse::<u32>().map_err(|_| bad())?;
+    let h = h.trim().parse::<u32>().map_err(|_| bad())?;
+    Ok((w, h))
+}
+
+/// The camera path file beside `esp`: `NAME.esp` → `NAME.path.geojson`.
+pub fn path_file(esp: &Path) -> PathBuf {
+    esp.with_extension("path.geojson")
+}
+
+/// Centre of a place's bounding box (across the antimeridian too), or its point when the box is
+/// degenerate: the orbit is centred on the island's extent, not on a label point near one shore.
+fn place_centre(p: &Place) -> (f64, f64) {
+    let [west, south, east, north] = p.bbox_deg;
+    let width = (east - west).rem_euclid(360.0);
+    if !(width > 0.0 && north > south) || width > 180.0 {
+        return (p.latitude_deg, p.longitude_deg);
+    }
+    let lon = west + width / 2.0;
+    let lon = if lon > 180.0 { lon - 360.0 } else { lon };
+    ((south + north) / 2.0, lon)
+}
+
+fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
+    match (&args.name, args.lat, args.lon) {
+        (Some(name), _, _) => {
+            let g = match &args.gazetteer {
+                Some(path) => Gazetteer::with_user_file(path)?,
+                None => Gazetteer::embedded(),
+            };
+            let place = g.locate(name)?;
+            let (latitude_deg, longitude_deg) = place_centre(place);
+            let extent_m = match args.extent {
+                Some(e) => e,
+                None if place.extent_m() > 0.0 => place.extent_m(),
+                None => {
+                    ui.say(&format!(
+                        "warning: the gazetteer has no size for {}; assuming {DEFAULT_EXTENT_M} m (give --extent)",
+                        place.name
+                    ));
+                    DEFAULT_EXTENT_M
+                }
+            };
+            ui.say(&format!("island: {}", place.describe()));
+            Ok(Site {
+                name: place.name.clone(),
+                latitude_deg,
+                longitude_deg,
+                extent_m,
+            })
+        }
+        (None, Some(lat), Some(lon)) => Ok(Site {
+            name: format!("{lat:.5}, {lon:.5}"),
+            latitude_deg: lat,
+            longitude_deg: lon,
+            extent_m: args.extent.unwrap_or(DEFAULT_EXTENT_M),
+        }),
+        (None, None, None) => Err(UsageError(
+            "give an island NAME, or its centre with --lat LAT --lon LON".into(),
+        )
+        .into()),
+        (None, _, _) => Err(UsageError("give both --lat and --lon".into()).into()),
+    }
+}
+
+fn summary(plan: &OrbitPlan) -> Vec<String> {
+    vec![
+        format!(
+            "orbit: {} frames at {} fps ({:.1} s), {}x{} px, vertical fov {}°",
+            plan.frames.len(),
+            plan.frame_rate,
+            plan.duration_s(),
+            plan.width,
+            plan.height,
+            plan.fov_deg
+        ),
+        format!(
+            "       radius {:.1} m, altitude {:.1} m, {:.1} m from the centre at {:.1}° off nadir",
+            plan.radius_m, plan.altitude_m, plan.distance_m, plan.view_tilt_deg
+        ),
+        format!(
+            "       centre {:.6}, {:.6}; island {:.0} m across, edge at {:.0}% of the half-frame, \
+             covering at least {:.1}% of each frame",
+            plan.target.latitude_deg,
+            plan.target.longitude_deg,
+            plan.site.extent_m,
+            plan.worst_extent * 100.0,
+            plan.min_coverage * 100.0
+        ),
+    ]
+}
 
 /// Runs `atoll plan`.
-pub fn run(_args: PlanArgs, _ui: &Ui) -> anyhow::Result<()> {
-    anyhow::bail!("atoll plan is not built yet")
+pub fn run(args: PlanArgs, ui: &Ui) -> anyhow::Result<()> {
+    if args.out.extension().and_then(|e| e.to_str()) != Some("esp") {
+        return Err(UsageError(format!(
+            "--out {} must end in .esp (Google Earth Studio opens projects by that name)",
+            args.out.display()
+        ))
+        .into());
+    }
+    let geojson_path = path_file(&args.out);
+    for p in [&args.out, &geojson_path] {
+        if p.exists() && !args.force {
+            return Err(UsageError(format!(
+                "{} exists; use --force to overwrite it",
+                p.display()
+            ))
+            .into());
+        }
+    }
+    let site = site(&args, ui)?;
+    let cfg = PlanConfig {
+        radius_m: args.radius,
+        altitude_m: args.altitude,
+        frames: args.frames,
+        fov_deg: args.fov,
+        width: args.size.0,
+        height: args.size.1,
+        frame_rate: args.fps,
+        tilt_deg: args.tilt,
+        ..PlanConfig::default()
+    };
+    let plan = plan_orbit(&site, &cfg).map_err(|e| UsageError(e.to_string()))?;
+    let mut esp = EspProject::from_plan(&plan);
+    // Rendered frames are named after the project: use the file's stem, not a free-form name.
+    if let Some(stem) = args.out.file_stem().and_then(|s| s.to_str()) {
+        esp.name = stem.to_string();
+    }
+    let file = std::fs::File::create(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    write_esp(std::io::BufWriter::new(file), &esp)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let text = serde_json::to_string_pretty(&path_geojson(&plan))?;
+    std::fs::write(&geojson_path, text + "\n")
+        .with_context(|| format!("cannot write {}", geojson_path.display()))?;
+    for line in summary(&plan) {
+        ui.say(&line);
+    }
+    for w in &plan.warnings {
+        eprintln!("warning: {w}");
+    }
+    ui.say(&format!(
+        "wrote {} and {}",
+        args.out.display(),
+        geojson_path.display()
+    ));
+    Ok(())
 }
