@@ -1,0 +1,317 @@
+//! Tests of the gazetteer against the embedded data and small user files.
+
+use super::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn embedded() -> Gazetteer {
+    Gazetteer::embedded()
+}
+
+#[test]
+fn embedded_data_parses_whole_and_is_consistent() {
+    let g = embedded();
+    assert_eq!(g.len(), 971, "970 LINZ places + 1 curated");
+    for p in g.places() {
+        let [w, s, e, n] = p.bbox_deg;
+        assert!(
+            s <= p.latitude_deg && p.latitude_deg <= n,
+            "{}",
+            p.describe()
+        );
+        assert!(
+            w <= p.longitude_deg && p.longitude_deg <= e,
+            "{}",
+            p.describe()
+        );
+        assert!(p.area_m2.is_some_and(|a| a > 0.0), "{}", p.name);
+        assert!(!p.source.is_empty() && p.region.is_some(), "{}", p.name);
+        assert!(
+            p.extent_m() > 0.0 && p.extent_m() < 1_500_000.0,
+            "{} {}",
+            p.name,
+            p.extent_m()
+        );
+    }
+}
+
+#[test]
+fn liberty_island_is_the_nybb_outline() {
+    let g = embedded();
+    for q in [
+        "liberty island",
+        "LIBERTY",
+        "Liberty Island, New York",
+        "statue of liberty",
+        "  liberty   ISLAND ",
+    ] {
+        let p = g.locate(q).unwrap_or_else(|e| panic!("{q}: {e}"));
+        assert_eq!(p.name, "Liberty Island", "{q}");
+    }
+    let p = g.locate("liberty island").unwrap();
+    assert!((p.area_m2.unwrap() - 59_471.0).abs() < 1.0);
+    assert!((p.latitude_deg - 40.6899).abs() < 1e-3 && (p.longitude_deg + 74.0453).abs() < 1e-3);
+    // About 230 m × 145 m of bbox: a diagonal near 270 m... of the box 0.00518° × 0.00261°.
+    let extent = p.extent_m();
+    assert!((extent - 502.0).abs() < 30.0, "{extent}");
+}
+
+#[test]
+fn matiu_somes_is_found_by_every_name() {
+    let g = embedded();
+    for q in [
+        "Matiu / Somes Island",
+        "matiu/somes",
+        "Matiu",
+        "Somes Island",
+        "somes",
+        "SOMES ISLAND",
+        "somes matiu",
+    ] {
+        let p = g.locate(q).unwrap_or_else(|e| panic!("{q}: {e}"));
+        assert_eq!(p.name, "Matiu / Somes Island", "{q}");
+    }
+    let p = g.locate("matiu").unwrap();
+    assert_eq!(p.region.as_deref(), Some("Wellington"));
+    assert!((p.extent_m() - 1_100.0).abs() < 150.0, "{}", p.extent_m());
+}
+
+#[test]
+fn macrons_fold_both_ways() {
+    let g = embedded();
+    assert_eq!(g.locate("Omaui Island").unwrap().name, "Ōmāui Island");
+    assert_eq!(g.locate("ōmāui island").unwrap().name, "Ōmāui Island");
+    assert_eq!(g.locate("Makaro").unwrap().name, "Mākaro/Ward Island");
+    assert_eq!(g.locate("ward island").unwrap().name, "Mākaro/Ward Island");
+    let c = g.search("Motiti Island", 1);
+    assert_eq!(c[0].kind, MatchKind::Exact);
+    assert_eq!(c[0].place.name, "Mōtītī Island");
+}
+
+#[test]
+fn same_named_islands_are_ambiguous_with_telling_descriptions() {
+    let g = embedded();
+    let Err(LocateError::Ambiguous { candidates, .. }) = g.locate("rabbit island") else {
+        panic!("Rabbit Island must be ambiguous");
+    };
+    assert!(candidates.len() >= 7, "{candidates:?}");
+    let mut unique = candidates.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(
+        unique.len(),
+        candidates.len(),
+        "descriptions tell them apart"
+    );
+    assert!(
+        candidates.iter().any(|c| c.contains("Chatham Islands")),
+        "{candidates:?}"
+    );
+    let message = g.locate("Rabbit Island").unwrap_err().to_string();
+    assert!(
+        message.contains("ambiguous") && message.contains("region"),
+        "{message}"
+    );
+    // The region after a comma picks one.
+    let p = g.locate("Rabbit Island, Chatham").unwrap();
+    assert!(p.longitude_deg < -176.0);
+    // A dual name that contains "Rabbit Island" is found by its other half.
+    assert_eq!(
+        g.locate("Moturoa/Rabbit Island").unwrap().region.as_deref(),
+        Some("Tasman")
+    );
+}
+
+#[test]
+fn a_far_larger_exact_match_wins() {
+    let g = embedded();
+    let p = g.locate("Stewart Island").unwrap();
+    assert_eq!(p.name, "Stewart Island/Rakiura");
+    assert_eq!(g.locate("rakiura").unwrap().name, "Stewart Island/Rakiura");
+    assert_eq!(
+        g.locate("North Island").unwrap().name,
+        "North Island or Te Ika-a-Māui"
+    );
+    assert_eq!(
+        g.locate("te waipounamu").unwrap().name,
+        "South Island or Te Waipounamu"
+    );
+    // Without the area rule the two are ambiguous.
+    let strict = embedded().with_config(LocateConfig {
+        dominance_area_ratio: f64::INFINITY,
+        ..LocateConfig::default()
+    });
+    assert!(matches!(
+        strict.locate("Stewart Island"),
+        Err(LocateError::Ambiguous { .. })
+    ));
+}
+
+#[test]
+fn misspellings_give_suggestions() {
+    let g = embedded();
+    let err = g.locate("Libety Island").unwrap_err();
+    let LocateError::NotFound { suggestions, .. } = &err else {
+        panic!("{err:?}");
+    };
+    assert!(
+        suggestions[0].starts_with("Liberty Island (New York"),
+        "{suggestions:?}"
+    );
+    let message = err.to_string();
+    assert!(
+        message.contains("did you mean: Liberty Island") && message.contains("--gazetteer FILE"),
+        "{message}"
+    );
+    let LocateError::NotFound { suggestions, .. } = g.locate("Matui Somes").unwrap_err() else {
+        panic!("a misspelling is not found");
+    };
+    assert!(
+        suggestions
+            .iter()
+            .take(3)
+            .any(|s| s.starts_with("Matiu / Somes")),
+        "{suggestions:?}"
+    );
+    let LocateError::NotFound { suggestions, .. } = g.locate("zzqqxxjj").unwrap_err() else {
+        panic!("nonsense is not found");
+    };
+    assert!(suggestions.is_empty(), "{suggestions:?}");
+    assert!(matches!(g.locate(" / "), Err(LocateError::NotFound { .. })));
+}
+
+#[test]
+fn ranking_is_by_kind_then_score_one_candidate_per_place() {
+    let g = embedded();
+    for q in [
+        "rabbit",
+        "moturoa island",
+        "motu",
+        "green",
+        "island",
+        "libety",
+        "somes",
+    ] {
+        let c = g.search(q, 50);
+        for w in c.windows(2) {
+            assert!(w[0].score >= w[1].score, "{q}");
+            assert!(w[0].kind <= w[1].kind, "{q}: kinds rank with scores");
+        }
+        let mut names: Vec<*const Place> = c.iter().map(|c| c.place as *const Place).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), c.len(), "{q}: one candidate per place");
+        assert!(c.len() <= 50);
+    }
+    let c = g.search("Moturoa Island", 10);
+    assert!(c
+        .iter()
+        .take(4)
+        .all(|c| c.kind == MatchKind::Exact && c.matched == "Moturoa Island"));
+    assert!(g.search("xyz", 0).is_empty());
+}
+
+#[test]
+fn oracle_search_matches_a_brute_force_scan() {
+    // Every place whose folded names contain an exact match of the query is an Exact candidate.
+    let g = embedded();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for _ in 0..40 {
+        let p = &g.places()[rng.gen_range(0..g.len())];
+        let q = fold_name(&p.name);
+        let expected: Vec<&Place> = g
+            .places()
+            .iter()
+            .filter(|o| o.names().any(|n| fold_name(n) == q))
+            .collect();
+        let got: Vec<&Place> = g
+            .search(&p.name, usize::MAX)
+            .into_iter()
+            .filter(|c| c.kind == MatchKind::Exact)
+            .map(|c| c.place)
+            .collect();
+        assert_eq!(got.len(), expected.len(), "{}", p.name);
+        assert!(
+            expected
+                .iter()
+                .all(|e| got.iter().any(|g| std::ptr::eq(*g, *e))),
+            "{}",
+            p.name
+        );
+    }
+}
+
+#[test]
+fn one_typo_still_ranks_the_place_near_the_top() {
+    let g = embedded();
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let mut hits = 0;
+    let trials = 60;
+    for _ in 0..trials {
+        let p = &g.places()[rng.gen_range(0..g.len())];
+        let mut chars: Vec<char> = fold_name(&p.name).chars().collect();
+        if chars.len() < 6 {
+            hits += 1;
+            continue;
+        }
+        let i = rng.gen_range(1..chars.len());
+        chars[i] = if chars[i] == 'q' { 'x' } else { 'q' };
+        let q: String = chars.into_iter().collect();
+        let c = g.search(&q, 10);
+        if c.iter()
+            .any(|c| fold_name(&c.place.name) == fold_name(&p.name))
+        {
+            hits += 1;
+        }
+    }
+    assert!(hits >= trials * 9 / 10, "{hits}/{trials}");
+}
+
+#[test]
+fn random_queries_never_panic() {
+    let g = embedded();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let alphabet: Vec<char> = "aāeōu /-,()'Ø漢 \u{0304}".chars().collect();
+    for _ in 0..200 {
+        let len = rng.gen_range(0..12);
+        let q: String = (0..len)
+            .map(|_| alphabet[rng.gen_range(0..alphabet.len())])
+            .collect();
+        let _ = g.search(&q, 5);
+        let _ = g.locate(&q);
+    }
+}
+
+#[test]
+fn user_csv_and_geojson_are_searchable() {
+    let mut g = embedded();
+    let csv = "NAME,LAT,LON,alt_names,area_m2\nTe Motu Test,-41.3,174.8,Testisle|Ōtest,1200\n";
+    assert_eq!(g.add_csv(csv.as_bytes(), "my file").unwrap(), 1);
+    let p = g.locate("otest").unwrap();
+    assert_eq!(
+        (p.name.as_str(), p.source.as_str(), p.area_m2),
+        ("Te Motu Test", "my file", Some(1200.0))
+    );
+    // A point with an area: the extent is the equal-area circle's diameter.
+    assert!((p.extent_m() - 2.0 * (1200.0 / std::f64::consts::PI).sqrt()).abs() < 1e-9);
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mine.geojson");
+    std::fs::write(
+        &path,
+        r#"{"type":"FeatureCollection","features":[{"type":"Feature","properties":{"name":"Île Carrée"},
+           "geometry":{"type":"Polygon","coordinates":[[[2,48],[2.01,48],[2.01,48.01],[2,48.01],[2,48]]]}}]}"#,
+    )
+    .unwrap();
+    let g = Gazetteer::with_user_file(&path).unwrap();
+    assert_eq!(g.len(), 972);
+    let p = g.locate("ile carree").unwrap();
+    assert!(p.area_m2.unwrap() > 800_000.0 && p.area_m2.unwrap() < 850_000.0);
+    let csv_path = dir.path().join("list.txt");
+    std::fs::write(&csv_path, "name,lat,lon\nCsvland,10,20\n").unwrap();
+    let mut g = Gazetteer::new();
+    assert_eq!(g.add_user_file(&csv_path).unwrap(), 1);
+    assert!(g.places()[0].source.contains("list.txt"));
+    let missing = Gazetteer::with_user_file(dir.path().join("nope.csv")).unwrap_err();
+    assert!(matches!(missing, GazetteerError::Io { .. }), "{missing}");
+}

@@ -1,0 +1,162 @@
+//! `atoll locate` driven through the real binary.
+
+mod common;
+
+use common::Harness;
+
+fn json_of(text: &str) -> serde_json::Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("{e}: {text}"))
+}
+
+#[test]
+fn liberty_island_by_name_and_prefix() {
+    let h = Harness::new();
+    for q in ["liberty island", "LIBERTY"] {
+        let run = h.atoll(["locate", q]).success();
+        let out = run.stdout();
+        assert!(out.starts_with("Liberty Island\n"), "{q}: {out}");
+        assert!(out.contains("40.689860 N, 74.045287 W"), "{out}");
+        assert!(out.contains("59,471 m²"), "{out}");
+        assert!(out.contains("NYC Department of City Planning"), "{out}");
+    }
+}
+
+#[test]
+fn json_output_is_machine_readable() {
+    let h = Harness::new();
+    let run = h.atoll(["locate", "Liberty Island", "--json"]).success();
+    let doc = json_of(&run.stdout());
+    assert_eq!(doc["status"], "found");
+    assert_eq!(doc["place"]["name"], "Liberty Island");
+    assert!((doc["place"]["area_m2"].as_f64().unwrap() - 59_471.0).abs() < 1.0);
+    assert!((doc["place"]["latitude_deg"].as_f64().unwrap() - 40.68986).abs() < 1e-4);
+    let extent = doc["place"]["extent_m"].as_f64().unwrap();
+    assert!(extent > 400.0 && extent < 600.0, "{extent}");
+    assert_eq!(doc["candidates"][0]["kind"], "exact");
+    assert_eq!(doc["place"]["bbox_deg"].as_array().unwrap().len(), 4);
+}
+
+#[test]
+fn matiu_somes_island_by_each_name() {
+    let h = Harness::new();
+    for q in ["Matiu / Somes Island", "somes", "Matiu", "matiu/somes"] {
+        let out = h.atoll(["locate", q]).success().stdout();
+        assert!(out.starts_with("Matiu / Somes Island\n"), "{q}: {out}");
+        assert!(out.contains("41.2579") && out.contains("174.8654"), "{out}");
+        assert!(out.contains("LINZ"), "{out}");
+    }
+}
+
+#[test]
+fn macron_names_match_without_macrons() {
+    let h = Harness::new();
+    let out = h.atoll(["locate", "Motiti Island"]).success().stdout();
+    assert!(out.starts_with("Mōtītī Island\n"), "{out}");
+    let out = h
+        .atoll(["locate", "omaui island", "--json"])
+        .success()
+        .stdout();
+    assert_eq!(json_of(&out)["place"]["name"], "Ōmāui Island");
+}
+
+#[test]
+fn misspelling_exits_1_with_suggestions() {
+    let h = Harness::new();
+    let run = h.atoll(["locate", "Libety Island"]);
+    assert_eq!(run.code(), 1);
+    let err = run.stderr();
+    assert!(err.contains("no island named 'Libety Island'"), "{err}");
+    assert!(
+        err.contains("did you mean: Liberty Island (New York"),
+        "{err}"
+    );
+    assert!(err.contains("--gazetteer FILE"), "{err}");
+    assert!(run.stdout().is_empty());
+    let run = h.atoll(["locate", "Libety Island", "--json"]);
+    assert_eq!(run.code(), 1);
+    let doc = json_of(&run.stdout());
+    assert_eq!(doc["status"], "not_found");
+    assert_eq!(doc["candidates"][0]["place"]["name"], "Liberty Island");
+    assert_eq!(doc["candidates"][0]["kind"], "fuzzy");
+}
+
+#[test]
+fn ambiguous_name_exits_1_listing_candidates() {
+    let h = Harness::new();
+    let run = h.atoll(["locate", "Rabbit Island"]);
+    assert_eq!(run.code(), 1);
+    let err = run.stderr();
+    assert!(err.contains("ambiguous"), "{err}");
+    assert!(err.matches("Rabbit Island (").count() >= 7, "{err}");
+    assert!(
+        err.contains("Southland") && err.contains("Chatham Islands"),
+        "{err}"
+    );
+    let out = h
+        .atoll(["locate", "Rabbit Island, Southland"])
+        .success()
+        .stdout();
+    assert!(out.contains("region:  Southland"), "{out}");
+    let list = h
+        .atoll(["locate", "rabbit", "--list", "--limit", "3"])
+        .success()
+        .stdout();
+    assert_eq!(list.lines().count(), 3, "{list}");
+}
+
+#[test]
+fn user_csv_and_geojson_via_gazetteer_flag() {
+    let h = Harness::new();
+    let csv = h.path("mine.csv");
+    std::fs::write(
+        &csv,
+        "Name,Lat,Lon,Alt_Names,area_m2\n\"Motu Nui\",-27.2036,-109.4540,Motunui Rapa Nui|Motu-Nui,39000\n",
+    )
+    .unwrap();
+    let out = h
+        .atoll(["locate", "motu nui", "--gazetteer", "mine.csv"])
+        .success()
+        .stdout();
+    assert!(out.starts_with("Motu Nui\n"), "{out}");
+    assert!(out.contains("27.203600 S, 109.454000 W"), "{out}");
+    assert!(out.contains("39,000 m²"), "{out}");
+    assert!(out.contains("mine.csv"), "{out}");
+    // Without the file it is not there.
+    assert_eq!(h.atoll(["locate", "motunui rapa nui"]).code(), 1);
+
+    std::fs::write(
+        h.path("isles.geojson"),
+        r#"{"type":"FeatureCollection","features":[{"type":"Feature","properties":{"name":"Square Isle"},
+            "geometry":{"type":"Polygon","coordinates":[[[10,0],[10.01,0],[10.01,0.01],[10,0.01],[10,0]]]}}]}"#,
+    )
+    .unwrap();
+    let doc = json_of(
+        &h.atoll([
+            "locate",
+            "square isle",
+            "--gazetteer",
+            "isles.geojson",
+            "--json",
+        ])
+        .success()
+        .stdout(),
+    );
+    let area = doc["place"]["area_m2"].as_f64().unwrap();
+    assert!((area - 1.2308e6).abs() < 5e3, "{area}");
+
+    std::fs::write(h.path("bad.csv"), "name,lat\nX,1\n").unwrap();
+    let run = h.atoll(["locate", "x", "--gazetteer", "bad.csv"]);
+    assert_eq!(run.code(), 1);
+    assert!(
+        run.stderr()
+            .contains("no lon or lng or long or longitude column"),
+        "{}",
+        run.stderr()
+    );
+}
+
+#[test]
+fn limit_zero_is_a_usage_error() {
+    let h = Harness::new();
+    assert_eq!(h.atoll(["locate", "liberty", "--limit", "0"]).code(), 2);
+}
