@@ -201,15 +201,15 @@ pub fn from_raw(raw: &RawProject) -> Result<EspProject, EspError> {
         altitude_m: leaf_track(position, "altitude", ALTITUDE_RANGE, &pp)?,
         poi: poi_tracks(camera, &cp)?,
         pan_deg: match &rot {
-            Some((r, rp)) => optional_track(r, "rotationX", PAN_RANGE, &rp)?,
+            Some((r, rp)) => optional_track(r, "rotationX", PAN_RANGE, rp)?,
             None => None,
         },
         tilt_deg: match &rot {
-            Some((r, rp)) => optional_track(r, "rotationY", TILT_RANGE, &rp)?,
+            Some((r, rp)) => optional_track(r, "rotationY", TILT_RANGE, rp)?,
             None => None,
         },
         fov_deg: match &lens {
-            Some((l, lp)) => optional_track(l, "fov", FOV_RANGE, &lp)?,
+            Some((l, lp)) => optional_track(l, "fov", FOV_RANGE, lp)?,
             None => None,
         },
     };
