@@ -49,11 +49,12 @@ pub fn run(args: LocateArgs, ui: &Ui) -> Result<()> {
     if args.list {
         if args.json {
             let doc = json!({ "query": args.name, "candidates": candidates_json(&candidates) });
-            println!("{}", serde_json::to_string_pretty(&doc)?);
+            emit(&format!("{}\n", serde_json::to_string_pretty(&doc)?))?;
         } else {
+            let mut text = String::new();
             for (i, c) in candidates.iter().enumerate() {
-                println!(
-                    "{:>2}. {}  [{:?} on '{}', score {:.3}]",
+                text += &format!(
+                    "{:>2}. {}  [{:?} on '{}', score {:.3}]\n",
                     i + 1,
                     c.place.describe(),
                     c.kind,
@@ -61,6 +62,7 @@ pub fn run(args: LocateArgs, ui: &Ui) -> Result<()> {
                     c.score
                 );
             }
+            emit(&text)?;
         }
         if candidates.is_empty() {
             anyhow::bail!("no place in the gazetteer resembles '{}'", args.name);
@@ -76,9 +78,9 @@ pub fn run(args: LocateArgs, ui: &Ui) -> Result<()> {
                     "place": place_json(place),
                     "candidates": candidates_json(&candidates),
                 });
-                println!("{}", serde_json::to_string_pretty(&doc)?);
+                emit(&format!("{}\n", serde_json::to_string_pretty(&doc)?))?;
             } else {
-                print!("{}", place_text(place));
+                emit(&place_text(place))?;
             }
             Ok(())
         }
@@ -94,11 +96,20 @@ pub fn run(args: LocateArgs, ui: &Ui) -> Result<()> {
                     "error": err.to_string(),
                     "candidates": candidates_json(&candidates),
                 });
-                println!("{}", serde_json::to_string_pretty(&doc)?);
+                emit(&format!("{}\n", serde_json::to_string_pretty(&doc)?))?;
             }
             Err(err.into())
         }
     }
+}
+
+/// Writes to stdout; a closed pipe (`| head`) is an error, not a panic.
+fn emit(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .context("writing to standard output")
 }
 
 fn place_json(place: &Place) -> serde_json::Value {
