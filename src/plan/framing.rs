@@ -73,7 +73,7 @@ pub fn ring_cameras(
 /// use nalgebra::Vector3;
 /// let k = Intrinsics::from_vertical_fov(40.0, 1920, 1080);
 /// let cams = ring_cameras(k, &Vector3::zeros(), 500.0, 300.0, 8, |_| 1.0).unwrap();
-/// assert_eq!(worst_extent(&cams, &[Vector3::zeros()]), 0.0); // the target is at the centre
+/// assert!(worst_extent(&cams, &[Vector3::zeros()]) < 1e-12); // the target is at the centre
 /// ```
 pub fn worst_extent(cams: &[Camera], points: &[Vector3<f64>]) -> f64 {
     let mut worst: f64 = 0.0;
