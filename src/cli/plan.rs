@@ -46,7 +46,7 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = 55.0)]
     pub tilt: f64,
     /// Render size, WIDTHxHEIGHT pixels.
-    #[arg(long, default_value = "1920x1080", value_parser = parse_size)]
+    #[arg(long, default_value = "1920x1080", value_parser = super::parse_size)]
     pub size: (u32, u32),
     /// Frames per second.
     #[arg(long, default_value_t = 30.0)]
@@ -57,14 +57,6 @@ pub struct PlanArgs {
     /// Extra gazetteer file (CSV with name,lat,lon columns, or GeoJSON), searched with the embedded one.
     #[arg(long)]
     pub gazetteer: Option<PathBuf>,
-}
-
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let bad = || format!("size {s:?} is not WIDTHxHEIGHT, e.g. 1920x1080");
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
-    let w = w.trim().parse::<u32>().map_err(|_| bad())?;
-    let h = h.trim().parse::<u32>().map_err(|_| bad())?;
-    Ok((w, h))
 }
 
 /// The camera path file beside `esp`: `NAME.esp` → `NAME.path.geojson`.

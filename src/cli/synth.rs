@@ -32,7 +32,7 @@ pub struct SynthArgs {
     #[arg(long, default_value_t = 90)]
     pub frames: usize,
     /// Image size, WIDTHxHEIGHT pixels.
-    #[arg(long, default_value = "1920x1080", value_parser = parse_size)]
+    #[arg(long, default_value = "1920x1080", value_parser = super::parse_size)]
     pub size: (u32, u32),
     /// Vertical field of view, degrees.
     #[arg(long, default_value_t = 40.0)]
@@ -106,18 +106,6 @@ pub struct SynthArgs {
     /// Mean number of false mask blobs on the water per frame.
     #[arg(long, default_value_t = 0.3)]
     pub false_blobs: f64,
-}
-
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT, e.g. 1920x1080"))?;
-    let n = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("size {s:?} is not WIDTHxHEIGHT, e.g. 1920x1080"))
-    };
-    Ok((n(w)?, n(h)?))
 }
 
 impl SynthArgs {
