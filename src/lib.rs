@@ -14,9 +14,12 @@
 
 pub mod align;
 pub mod area;
+pub mod atlas;
 pub mod camera;
 pub mod cloud;
 pub mod coastline;
+pub mod compare;
+pub mod crs;
 pub mod export;
 pub mod gazetteer;
 pub mod geodesy;

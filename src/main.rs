@@ -26,6 +26,10 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Measure from explicit tracking, reconstruction and masks paths.
     Measure(cli::measure::MeasureArgs),
+    /// Compare a measured coastline with an official outline.
+    Compare(cli::compare::CompareArgs),
+    /// Measure many islands from a manifest: resumable, shardable.
+    Atlas(cli::atlas::AtlasArgs),
     /// Find an island by name in the offline gazetteer.
     Locate(cli::locate::LocateArgs),
     /// Plan a Google Earth Studio orbit (.esp) around an island.
@@ -50,6 +54,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => cli::run::run(args, &ui),
         Command::Measure(args) => cli::measure::run(args, &ui),
+        Command::Compare(args) => cli::compare::run(args, &ui),
+        Command::Atlas(args) => cli::atlas::run(args, &ui),
         Command::Locate(args) => cli::locate::run(args, &ui),
         Command::Plan(args) => cli::plan::run(args, &ui),
         Command::Synth(args) => cli::synth::run(args, &ui),

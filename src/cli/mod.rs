@@ -1,6 +1,8 @@
 //! Command-line glue: one file per subcommand. Each parses its clap arguments, turns them into a
 //! validated library configuration, runs the library and reports.
 
+pub mod atlas;
+pub mod compare;
 pub mod locate;
 pub mod measure;
 pub mod plan;

@@ -12,6 +12,7 @@ pub mod outline;
 pub mod output;
 pub mod pilong;
 pub mod ply;
+pub mod reference;
 pub mod report;
 
 use std::path::PathBuf;
