@@ -1,1 +1,369 @@
-//! (being written)
+//! Comparison of a measured coastline with a reference (official) outline.
+//!
+//! Everything is planar in one local East-North-Up frame ([`LocalFrame`]) whose origin is the
+//! reference's centroid: both outlines go there from WGS 84 lon/lat exactly
+//! ([`lonlat_polygon_to_enu`]); within a few kilometres of the origin the plane differs from the
+//! ellipsoid by far less than any coastline's uncertainty (see [`crate::io::coastline_geojson`]).
+//!
+//! Metrics (all metres or square metres):
+//! - areas of both and the relative error `(result − reference) / reference`;
+//! - intersection over union (IoU) and the symmetric-difference area, from geo's `BooleanOps`;
+//! - the Hausdorff distance between the two boundaries, each densified to
+//!   [`CompareConfig::densify_step_m`] and measured to the other's exact segments (so it
+//!   underestimates the continuous value by at most half a step);
+//! - the mean and 95th percentile of the offset from the reference boundary (sampled every
+//!   step) to the result boundary;
+//! - the distance between the area centroids;
+//! - Richardson divider lengths of both boundaries at the same rulers
+//!   ([`CompareConfig::rulers_m`]): a coastline length is only comparable at a common ruler.
+
+mod figure;
+mod nearest;
+
+pub use figure::{overlay_svg, OverlayStyle};
+
+use crate::coastline::richardson;
+use crate::geodesy::{Geodetic, LocalFrame};
+use crate::io::coastline_geojson::lonlat_polygon_to_enu;
+use geo::{Area, BooleanOps, Centroid, Coord, LineString, MultiPolygon, Polygon};
+use nearest::SegmentIndex;
+use serde::{Deserialize, Serialize};
+
+/// Tuning of [`compare`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompareConfig {
+    /// Spacing of boundary samples for the Hausdorff distance and the boundary offsets, metres.
+    pub densify_step_m: f64,
+    /// Divider openings at which both coastline lengths are measured, metres.
+    pub rulers_m: Vec<f64>,
+}
+
+impl Default for CompareConfig {
+    fn default() -> Self {
+        CompareConfig {
+            densify_step_m: 1.0,
+            rulers_m: vec![1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0],
+        }
+    }
+}
+
+/// Both coastline lengths at one ruler.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RulerPair {
+    /// Divider opening, metres.
+    pub ruler_m: f64,
+    /// Length of the result's boundary at this ruler, metres.
+    pub result_m: f64,
+    /// Length of the reference's boundary at this ruler, metres.
+    pub reference_m: f64,
+}
+
+/// How a result outline compares with a reference outline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// Origin of the ENU frame every figure is computed in (the reference's centroid, WGS 84).
+    pub origin: Geodetic,
+    /// Planar area of the result, m².
+    pub area_result_m2: f64,
+    /// Planar area of the reference, m².
+    pub area_reference_m2: f64,
+    /// `(area_result − area_reference) / area_reference`.
+    pub area_relative_error: f64,
+    /// Area of the intersection over area of the union, 0..=1.
+    pub iou: f64,
+    /// Area inside exactly one of the two outlines, m².
+    pub symmetric_difference_m2: f64,
+    /// Hausdorff distance between the densified boundaries, metres.
+    pub hausdorff_m: f64,
+    /// Mean distance from reference boundary samples to the result boundary, metres.
+    pub boundary_offset_mean_m: f64,
+    /// 95th percentile (nearest rank) of those distances, metres.
+    pub boundary_offset_p95_m: f64,
+    /// Distance between the two area centroids, metres.
+    pub centroid_offset_m: f64,
+    /// Both lengths at each ruler of [`CompareConfig::rulers_m`].
+    pub lengths: Vec<RulerPair>,
+}
+
+/// Why two outlines could not be compared.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CompareError {
+    /// An outline without any polygon of positive area.
+    #[error("the {0} outline has no polygon of positive area")]
+    Empty(&'static str),
+    /// A non-finite coordinate.
+    #[error("the {0} outline has a NaN or infinite coordinate")]
+    NonFinite(&'static str),
+    /// A tuning value out of range.
+    #[error("{name} = {value} is invalid: {hint}")]
+    BadConfig {
+        /// The field.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        hint: &'static str,
+    },
+    /// The polygon overlay failed (geo's BooleanOps panicked on degenerate geometry).
+    #[error("the polygon overlay failed on these outlines ({0}); check them for self-intersections, e.g. with QGIS's \"Check validity\"")]
+    Overlay(String),
+}
+
+/// Compares two outlines given in WGS 84 lon/lat degrees (x = longitude, y = latitude), in the
+/// ENU frame at the reference's centroid.
+///
+/// ```
+/// use atoll::compare::{compare, CompareConfig};
+/// use geo::{polygon, MultiPolygon};
+/// // Two ≈111 m × 111 m squares near the equator, the result shifted by 1e-4° (≈ 11 m) east.
+/// let reference = MultiPolygon(vec![polygon![(x: 0.0, y: 0.0), (x: 0.001, y: 0.0), (x: 0.001, y: 0.001), (x: 0.0, y: 0.001)]]);
+/// let result = MultiPolygon(vec![polygon![(x: 0.0001, y: 0.0), (x: 0.0011, y: 0.0), (x: 0.0011, y: 0.001), (x: 0.0001, y: 0.001)]]);
+/// let c = compare(&result, &reference, &CompareConfig::default()).unwrap();
+/// assert!((c.iou - 0.9 / 1.1).abs() < 1e-3);
+/// assert!((c.centroid_offset_m - 11.13).abs() < 0.01); // metres
+/// ```
+pub fn compare(
+    result_lonlat: &MultiPolygon<f64>,
+    reference_lonlat: &MultiPolygon<f64>,
+    cfg: &CompareConfig,
+) -> Result<Comparison, CompareError> {
+    check_finite(result_lonlat, "result")?;
+    check_finite(reference_lonlat, "reference")?;
+    let c = reference_lonlat
+        .centroid()
+        .ok_or(CompareError::Empty("reference"))?;
+    let origin = Geodetic {
+        latitude_deg: c.y(),
+        longitude_deg: c.x(),
+        height_m: 0.0,
+    };
+    let frame = LocalFrame::new(origin);
+    let to_enu = |mp: &MultiPolygon<f64>| {
+        MultiPolygon(
+            mp.0.iter()
+                .map(|p| lonlat_polygon_to_enu(p, &frame))
+                .collect(),
+        )
+    };
+    compare_enu(
+        &to_enu(result_lonlat),
+        &to_enu(reference_lonlat),
+        origin,
+        cfg,
+    )
+}
+
+/// Compares two outlines already in one planar frame (metres); `origin` is only recorded.
+///
+/// ```
+/// use atoll::compare::{compare_enu, CompareConfig};
+/// use atoll::geodesy::Geodetic;
+/// use geo::{polygon, MultiPolygon};
+/// let origin = Geodetic { latitude_deg: 0.0, longitude_deg: 0.0, height_m: 0.0 };
+/// let a = MultiPolygon(vec![polygon![(x: 0.0, y: 0.0), (x: 100.0, y: 0.0), (x: 100.0, y: 100.0), (x: 0.0, y: 100.0)]]);
+/// let b = MultiPolygon(vec![polygon![(x: 0.0, y: 0.0), (x: 100.0, y: 0.0), (x: 100.0, y: 110.0), (x: 0.0, y: 110.0)]]);
+/// let c = compare_enu(&a, &b, origin, &CompareConfig::default()).unwrap();
+/// assert!((c.area_relative_error + 1.0 / 11.0).abs() < 1e-12);
+/// assert!((c.hausdorff_m - 10.0).abs() < 1e-9); // metres
+/// ```
+pub fn compare_enu(
+    result: &MultiPolygon<f64>,
+    reference: &MultiPolygon<f64>,
+    origin: Geodetic,
+    cfg: &CompareConfig,
+) -> Result<Comparison, CompareError> {
+    check_config(cfg)?;
+    check_finite(result, "result")?;
+    check_finite(reference, "reference")?;
+    let result = clean(result);
+    let reference = clean(reference);
+    let area_result_m2 = result.unsigned_area();
+    let area_reference_m2 = reference.unsigned_area();
+    if !(area_result_m2 > 0.0) {
+        return Err(CompareError::Empty("result"));
+    }
+    if !(area_reference_m2 > 0.0) {
+        return Err(CompareError::Empty("reference"));
+    }
+    let (inter_m2, union_m2) = overlay_areas(&result, &reference)?;
+    let result_segments = segments(&result);
+    let reference_segments = segments(&reference);
+    let to_result = SegmentIndex::new(result_segments.clone());
+    let to_reference = SegmentIndex::new(reference_segments.clone());
+    let step = cfg.densify_step_m;
+    let offsets: Vec<f64> = densify(&reference_segments, step)
+        .into_iter()
+        .map(|p| to_result.distance(p))
+        .collect();
+    let back = densify(&result_segments, step)
+        .into_iter()
+        .map(|p| to_reference.distance(p))
+        .fold(0.0f64, f64::max);
+    let hausdorff_m = offsets.iter().copied().fold(back, f64::max);
+    let boundary_offset_mean_m = offsets.iter().sum::<f64>() / offsets.len().max(1) as f64;
+    let boundary_offset_p95_m = percentile(offsets, 0.95);
+    let centroid_offset_m = match (result.centroid(), reference.centroid()) {
+        (Some(a), Some(b)) => (a.x() - b.x()).hypot(a.y() - b.y()),
+        _ => f64::NAN,
+    };
+    let rings = |mp: &MultiPolygon<f64>| -> Vec<LineString<f64>> {
+        mp.0.iter()
+            .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
+            .cloned()
+            .collect()
+    };
+    let (rr, fr) = (rings(&result), rings(&reference));
+    // The rulers were checked above; richardson cannot fail on them.
+    let bad_ruler = |_| CompareError::BadConfig {
+        name: "rulers_m",
+        value: f64::NAN,
+        hint: "every ruler must be a positive number of metres",
+    };
+    let lr = richardson(&rr, &cfg.rulers_m).map_err(bad_ruler)?;
+    let lf = richardson(&fr, &cfg.rulers_m).map_err(bad_ruler)?;
+    let lengths = lr
+        .iter()
+        .zip(&lf)
+        .map(|(a, b)| RulerPair {
+            ruler_m: a.ruler_m,
+            result_m: a.length_m,
+            reference_m: b.length_m,
+        })
+        .collect();
+    Ok(Comparison {
+        origin,
+        area_result_m2,
+        area_reference_m2,
+        area_relative_error: (area_result_m2 - area_reference_m2) / area_reference_m2,
+        iou: inter_m2 / union_m2,
+        symmetric_difference_m2: (union_m2 - inter_m2).max(0.0),
+        hausdorff_m,
+        boundary_offset_mean_m,
+        boundary_offset_p95_m,
+        centroid_offset_m,
+        lengths,
+    })
+}
+
+fn check_config(cfg: &CompareConfig) -> Result<(), CompareError> {
+    if !(cfg.densify_step_m.is_finite() && cfg.densify_step_m > 0.0) {
+        return Err(CompareError::BadConfig {
+            name: "densify_step_m",
+            value: cfg.densify_step_m,
+            hint: "must be a positive number of metres, e.g. 1",
+        });
+    }
+    if let Some(&r) = cfg.rulers_m.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
+        return Err(CompareError::BadConfig {
+            name: "rulers_m",
+            value: r,
+            hint: "every ruler must be a positive number of metres",
+        });
+    }
+    Ok(())
+}
+
+fn check_finite(mp: &MultiPolygon<f64>, which: &'static str) -> Result<(), CompareError> {
+    let finite = mp.0.iter().all(|p| {
+        std::iter::once(p.exterior())
+            .chain(p.interiors())
+            .all(|r| r.coords().all(|c| c.x.is_finite() && c.y.is_finite()))
+    });
+    if finite {
+        Ok(())
+    } else {
+        Err(CompareError::NonFinite(which))
+    }
+}
+
+/// Drops repeated vertices, rings of fewer than 3 distinct vertices and polygons without an
+/// exterior: the degenerate input on which geo's overlay can fail.
+fn clean(mp: &MultiPolygon<f64>) -> MultiPolygon<f64> {
+    let ring = |r: &LineString<f64>| -> Option<LineString<f64>> {
+        let mut pts: Vec<Coord<f64>> = Vec::with_capacity(r.0.len());
+        for &c in &r.0 {
+            if pts.last() != Some(&c) {
+                pts.push(c);
+            }
+        }
+        while pts.len() > 1 && pts.first() == pts.last() {
+            pts.pop();
+        }
+        if pts.len() < 3 {
+            return None;
+        }
+        let first = pts[0];
+        pts.push(first);
+        let ls = LineString(pts);
+        (Polygon::new(ls.clone(), vec![]).unsigned_area() > 0.0).then_some(ls)
+    };
+    MultiPolygon(
+        mp.0.iter()
+            .filter_map(|p| {
+                let ext = ring(p.exterior())?;
+                Some(Polygon::new(
+                    ext,
+                    p.interiors().iter().filter_map(ring).collect(),
+                ))
+            })
+            .collect(),
+    )
+}
+
+/// Areas of the intersection and the union, m². geo 0.29's overlay may panic on degenerate
+/// geometry; the panic is caught and reported.
+fn overlay_areas(a: &MultiPolygon<f64>, b: &MultiPolygon<f64>) -> Result<(f64, f64), CompareError> {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        (
+            a.intersection(b).unsigned_area(),
+            a.union(b).unsigned_area(),
+        )
+    }));
+    std::panic::set_hook(hook);
+    out.map_err(|e| {
+        let msg = e
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "panic".to_string());
+        CompareError::Overlay(msg)
+    })
+}
+
+/// Every boundary segment `[ax, ay, bx, by]` of every ring.
+fn segments(mp: &MultiPolygon<f64>) -> Vec<[f64; 4]> {
+    mp.0.iter()
+        .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
+        .flat_map(|r| r.lines().map(|l| [l.start.x, l.start.y, l.end.x, l.end.y]))
+        .collect()
+}
+
+/// Points along every segment, at most `step_m` apart, ends included.
+fn densify(segments: &[[f64; 4]], step_m: f64) -> Vec<[f64; 2]> {
+    let mut out = Vec::new();
+    for s in segments {
+        let len = (s[2] - s[0]).hypot(s[3] - s[1]);
+        let n = ((len / step_m).ceil() as usize).clamp(1, 10_000_000);
+        for i in 0..n {
+            let t = i as f64 / n as f64;
+            out.push([s[0] + t * (s[2] - s[0]), s[1] + t * (s[3] - s[1])]);
+        }
+        out.push([s[2], s[3]]);
+    }
+    out
+}
+
+/// Nearest-rank percentile `q` (0..=1) of `values`; NaN when empty.
+fn percentile(mut values: Vec<f64>, q: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.sort_by(f64::total_cmp);
+    let rank = ((q * values.len() as f64).ceil() as usize).clamp(1, values.len());
+    values[rank - 1]
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,1 +1,307 @@
-//! (being written)
+//! The coordinate reference systems a reference outline may come in, and their exact conversion
+//! to WGS 84 longitude/latitude.
+//!
+//! Supported: WGS 84 geographic (EPSG:4326, and NAD83 EPSG:4269 / NZGD2000 EPSG:4167 read as
+//! WGS 84), WGS 84 / UTM (EPSG:326zz, 327zz), NZGD2000 / New Zealand Transverse Mercator 2000
+//! (EPSG:2193) and NAD83 / New York Long Island (ftUS) (EPSG:2263).
+//!
+//! **Datums.** NAD83 and NZGD2000 are taken as WGS 84. PROJ does the same for these codes (its
+//! default operations "NAD83 to WGS 84 (1)" and "NZGD2000 to WGS 84 (1)" are null
+//! transformations); the true difference today is about 1–2 m for NAD83(2011) and well under a
+//! metre for NZGD2000, which is below the accuracy of any reconstructed coastline. GRS 80 and
+//! WGS 84 differ by 0.1 mm in their semi-minor axes, so the projections below are exact to
+//! that level.
+//!
+//! **Projections.** UTM and NZTM are the ellipsoidal transverse Mercator of [`crate::utm`]
+//! (Krüger series to 6th order, nanometre accuracy); NZTM uses the same series shifted to its
+//! central meridian 173° E and false origin (1 600 000 m, 10 000 000 m), k0 = 0.9996. EPSG:2263
+//! is the Lambert Conformal Conic (2SP) of [`lcc`] in US survey feet (1 ft = 1200/3937 m).
+//!
+//! ```
+//! use atoll::crs::Crs;
+//! // Liberty Island in EPSG:2263 (US survey feet) → WGS 84 degrees (PROJ 9.4 / pyproj 3.7).
+//! let crs = Crs::from_epsg(2263).unwrap();
+//! let (lon, lat) = crs.to_lonlat(971_909.004_806, 190_373.715_116);
+//! assert!((lon + 74.0445).abs() < 1e-8 && (lat - 40.6892).abs() < 1e-8);
+//! ```
+
+pub mod lcc;
+
+use crate::utm::{self, UtmZone};
+use lcc::Lcc2sp;
+
+/// One US survey foot, metres.
+pub const US_SURVEY_FOOT_M: f64 = 1200.0 / 3937.0;
+
+/// NAD83 / New York Long Island (ftUS), EPSG:2263, with offsets in metres.
+const NY_LONG_ISLAND: Lcc2sp = Lcc2sp {
+    lat1_deg: 41.0 + 2.0 / 60.0,
+    lat2_deg: 40.0 + 40.0 / 60.0,
+    lat0_deg: 40.0 + 10.0 / 60.0,
+    lon0_deg: -74.0,
+    false_easting_m: 300_000.0,
+    false_northing_m: 0.0,
+};
+
+/// NZTM central meridian, degrees east.
+const NZTM_LON0_DEG: f64 = 173.0;
+/// NZTM false easting, metres.
+const NZTM_FALSE_EASTING_M: f64 = 1_600_000.0;
+/// The UTM zone whose series NZTM borrows (59 S: central meridian 171° E, false northing 10 000 km
+/// as NZTM's); only the central meridian and false easting differ.
+const NZTM_CARRIER: UtmZone = UtmZone {
+    number: 59,
+    north: false,
+};
+
+/// A supported coordinate reference system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Crs {
+    /// WGS 84 longitude/latitude in degrees (EPSG:4326 in x = longitude order, OGC CRS84).
+    Wgs84LonLat,
+    /// WGS 84 / UTM, metres.
+    Utm(UtmZone),
+    /// NZGD2000 / New Zealand Transverse Mercator 2000 (EPSG:2193), metres.
+    Nztm2193,
+    /// NAD83 / New York Long Island (ftUS) (EPSG:2263), US survey feet.
+    NyLongIsland2263,
+}
+
+/// A CRS that is not supported, or a `.prj` that names none.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CrsError {
+    /// An EPSG code outside the supported set.
+    #[error("EPSG:{0} is not supported; supported are EPSG:4326 (also 4269, 4167), 326zz/327zz (WGS 84 / UTM), 2193 (NZTM) and 2263 (NY Long Island ftUS): reproject the reference with ogr2ogr -t_srs EPSG:4326")]
+    UnsupportedEpsg(u32),
+    /// WKT that names no supported CRS.
+    #[error("the CRS {0:?} is not supported; give --reference-crs EPSG:N, or reproject the reference with ogr2ogr -t_srs EPSG:4326")]
+    UnrecognisedWkt(String),
+    /// Text that is not `EPSG:N`.
+    #[error("{0:?} is not a CRS code; write EPSG:N, e.g. EPSG:2193")]
+    BadCode(String),
+}
+
+impl Crs {
+    /// The CRS of an EPSG code.
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// assert_eq!(Crs::from_epsg(2193), Ok(Crs::Nztm2193));
+    /// assert!(Crs::from_epsg(3857).is_err());
+    /// ```
+    pub fn from_epsg(epsg: u32) -> Result<Crs, CrsError> {
+        match epsg {
+            4326 | 4269 | 4167 | 4979 => Ok(Crs::Wgs84LonLat),
+            2193 => Ok(Crs::Nztm2193),
+            2263 => Ok(Crs::NyLongIsland2263),
+            _ => UtmZone::from_epsg(epsg)
+                .map(Crs::Utm)
+                .ok_or(CrsError::UnsupportedEpsg(epsg)),
+        }
+    }
+
+    /// Parses `EPSG:N` (case-insensitive; a bare number is accepted too).
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// assert_eq!(Crs::parse_code("epsg:2263"), Ok(Crs::NyLongIsland2263));
+    /// ```
+    pub fn parse_code(code: &str) -> Result<Crs, CrsError> {
+        let t = code.trim();
+        let digits = t
+            .get(..5)
+            .filter(|p| p.eq_ignore_ascii_case("epsg:"))
+            .map_or(t, |_| &t[5..]);
+        let n: u32 = digits
+            .parse()
+            .map_err(|_| CrsError::BadCode(code.to_string()))?;
+        Crs::from_epsg(n)
+    }
+
+    /// The EPSG code (4326 for [`Crs::Wgs84LonLat`]).
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// assert_eq!(Crs::NyLongIsland2263.epsg(), 2263);
+    /// ```
+    pub fn epsg(&self) -> u32 {
+        match self {
+            Crs::Wgs84LonLat => 4326,
+            Crs::Utm(z) => z.epsg(),
+            Crs::Nztm2193 => 2193,
+            Crs::NyLongIsland2263 => 2263,
+        }
+    }
+
+    /// The CRS's name as EPSG spells it.
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// assert_eq!(Crs::Nztm2193.name(), "NZGD2000 / New Zealand Transverse Mercator 2000");
+    /// ```
+    pub fn name(&self) -> String {
+        match self {
+            Crs::Wgs84LonLat => "WGS 84".to_string(),
+            Crs::Utm(z) => z.name(),
+            Crs::Nztm2193 => "NZGD2000 / New Zealand Transverse Mercator 2000".to_string(),
+            Crs::NyLongIsland2263 => "NAD83 / New York Long Island (ftUS)".to_string(),
+        }
+    }
+
+    /// Recognises the CRS of a `.prj` file (ESRI or OGC WKT 1, or WKT 2) by its EPSG authority
+    /// or by the names ESRI and GDAL write, e.g. `NZGD_2000_New_Zealand_Transverse_Mercator`,
+    /// `NAD_1983_StatePlane_New_York_Long_Island_FIPS_3104_Feet`, `WGS_1984_UTM_Zone_18N` or a
+    /// bare `GEOGCS["GCS_WGS_1984", …]`.
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// let prj = r#"PROJCS["WGS_1984_UTM_Zone_18N",GEOGCS["GCS_WGS_1984",DATUM["D_WGS_1984",SPHEROID["WGS_1984",6378137.0,298.257223563]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]],PROJECTION["Transverse_Mercator"],PARAMETER["False_Easting",500000.0],PARAMETER["False_Northing",0.0],PARAMETER["Central_Meridian",-75.0],PARAMETER["Scale_Factor",0.9996],PARAMETER["Latitude_Of_Origin",0.0],UNIT["Meter",1.0]]"#;
+    /// assert_eq!(Crs::from_prj_wkt(prj).unwrap().epsg(), 32618);
+    /// ```
+    pub fn from_prj_wkt(wkt: &str) -> Result<Crs, CrsError> {
+        let upper = wkt.to_ascii_uppercase();
+        let flat: String = upper
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        let projected =
+            upper.trim_start().starts_with("PROJCS") || upper.trim_start().starts_with("PROJCRS");
+        let head = leading_name(wkt).unwrap_or_default();
+        let unrecognised = || CrsError::UnrecognisedWkt(head.clone());
+        // An outermost EPSG authority names the CRS itself (inner ones name datum, units…).
+        if let Some(code) = outer_epsg(&upper) {
+            if let Ok(crs) = Crs::from_epsg(code) {
+                return Ok(crs);
+            }
+        }
+        if !projected {
+            let geographic = [
+                "WGS_1984",
+                "WGS_84",
+                "WGS84",
+                "NAD83",
+                "NAD_1983",
+                "NZGD2000",
+                "NZGD_2000",
+                "GRS_1980",
+                "GRS80",
+            ];
+            return if geographic.iter().any(|g| flat.contains(g)) {
+                Ok(Crs::Wgs84LonLat)
+            } else {
+                Err(unrecognised())
+            };
+        }
+        if flat.contains("NEW_ZEALAND_TRANSVERSE_MERCATOR") {
+            return Ok(Crs::Nztm2193);
+        }
+        if flat.contains("NEW_YORK_LONG_ISLAND") {
+            let feet = flat.contains("FEET") || flat.contains("FOOT") || flat.contains("FTUS");
+            return if feet {
+                Ok(Crs::NyLongIsland2263)
+            } else {
+                Err(unrecognised())
+            };
+        }
+        if let Some(pos) = flat.find("UTM_ZONE_") {
+            let rest = &flat[pos + 9..];
+            let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+            let hemi = rest[digits.len()..].chars().next();
+            let wgs =
+                flat.contains("WGS_1984") || flat.contains("WGS_84") || flat.contains("WGS84");
+            if let (Ok(number), Some(h @ ('N' | 'S')), true) = (digits.parse::<u8>(), hemi, wgs) {
+                if (1..=60).contains(&number) {
+                    return Ok(Crs::Utm(UtmZone {
+                        number,
+                        north: h == 'N',
+                    }));
+                }
+            }
+        }
+        Err(unrecognised())
+    }
+
+    /// Projected (or geographic) coordinates in this CRS's units → WGS 84 longitude and latitude,
+    /// degrees. For [`Crs::Wgs84LonLat`] the input is returned as is.
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// // Matiu/Somes Island, Wellington, in NZTM metres (PROJ 9.4 / pyproj 3.7).
+    /// let (lon, lat) = Crs::Nztm2193.to_lonlat(1_756_456.900_611, 5_430_886.669_093);
+    /// assert!((lon - 174.8676).abs() < 1e-8 && (lat + 41.2583).abs() < 1e-8);
+    /// ```
+    pub fn to_lonlat(&self, x: f64, y: f64) -> (f64, f64) {
+        match self {
+            Crs::Wgs84LonLat => (x, y),
+            Crs::Utm(zone) => {
+                let (lat, lon) = utm::from_utm(x, y, *zone);
+                (lon, lat)
+            }
+            Crs::Nztm2193 => {
+                let carrier_e = x - NZTM_FALSE_EASTING_M + utm::UTM_FALSE_EASTING_M;
+                let (lat, lon) = utm::from_utm(carrier_e, y, NZTM_CARRIER);
+                let shift = NZTM_LON0_DEG - NZTM_CARRIER.central_meridian_deg();
+                (lon + shift, lat)
+            }
+            Crs::NyLongIsland2263 => {
+                NY_LONG_ISLAND.inverse(x * US_SURVEY_FOOT_M, y * US_SURVEY_FOOT_M)
+            }
+        }
+    }
+
+    /// WGS 84 longitude and latitude (degrees) → coordinates in this CRS's units: the inverse of
+    /// [`Crs::to_lonlat`].
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// let (x, y) = Crs::NyLongIsland2263.from_lonlat(-74.0445, 40.6892); // US survey feet
+    /// assert!((x - 971_909.004_806).abs() < 0.003 && (y - 190_373.715_116).abs() < 0.003);
+    /// ```
+    pub fn from_lonlat(&self, lon_deg: f64, lat_deg: f64) -> (f64, f64) {
+        match self {
+            Crs::Wgs84LonLat => (lon_deg, lat_deg),
+            Crs::Utm(zone) => utm::to_utm(lat_deg, lon_deg, *zone),
+            Crs::Nztm2193 => {
+                let shift = NZTM_LON0_DEG - NZTM_CARRIER.central_meridian_deg();
+                let (e, n) = utm::to_utm(lat_deg, lon_deg - shift, NZTM_CARRIER);
+                (e - utm::UTM_FALSE_EASTING_M + NZTM_FALSE_EASTING_M, n)
+            }
+            Crs::NyLongIsland2263 => {
+                let (e, n) = NY_LONG_ISLAND.forward(lon_deg, lat_deg);
+                (e / US_SURVEY_FOOT_M, n / US_SURVEY_FOOT_M)
+            }
+        }
+    }
+}
+
+/// The first quoted string of a WKT (the CRS name), for messages.
+fn leading_name(wkt: &str) -> Option<String> {
+    let start = wkt.find('"')? + 1;
+    let len = wkt[start..].find('"')?;
+    Some(wkt[start..start + len].to_string())
+}
+
+/// The EPSG code of the outermost `AUTHORITY["EPSG","N"]` (WKT 1) or `ID["EPSG",N]` (WKT 2):
+/// the one just before the final closing bracket.
+fn outer_epsg(upper: &str) -> Option<u32> {
+    let body = upper.trim_end().strip_suffix(']')?;
+    let pos = body.rfind("AUTHORITY[").or_else(|| body.rfind("ID["))?;
+    let tail = &body[pos..];
+    // Only the outermost if nothing but the closing of this authority follows.
+    if tail.matches(']').count() != 1 {
+        return None;
+    }
+    let code: String = tail
+        .split(',')
+        .nth(1)?
+        .chars()
+        .filter(char::is_ascii_digit)
+        .collect();
+    if !tail.contains("EPSG") {
+        return None;
+    }
+    code.parse().ok()
+}
+
+#[cfg(test)]
+mod tests;

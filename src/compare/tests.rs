@@ -1,0 +1,129 @@
+use super::*;
+use geo::{polygon, Translate};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn origin() -> Geodetic {
+    Geodetic {
+        latitude_deg: 40.6892,
+        longitude_deg: -74.0445,
+        height_m: 0.0,
+    }
+}
+
+fn square(side: f64) -> MultiPolygon<f64> {
+    MultiPolygon(vec![
+        polygon![(x: 0.0, y: 0.0), (x: side, y: 0.0), (x: side, y: side), (x: 0.0, y: side)],
+    ])
+}
+
+#[test]
+fn identical_outlines_agree_perfectly() {
+    let a = square(100.0);
+    let c = compare_enu(&a, &a, origin(), &CompareConfig::default()).unwrap();
+    assert!((c.iou - 1.0).abs() < 1e-12);
+    assert!(c.area_relative_error.abs() < 1e-12);
+    assert!(c.symmetric_difference_m2.abs() < 1e-6);
+    assert!(c.hausdorff_m < 1e-9 && c.boundary_offset_p95_m < 1e-9);
+    assert!(c.centroid_offset_m < 1e-9);
+    for l in &c.lengths {
+        assert!((l.result_m - l.reference_m).abs() < 1e-9);
+    }
+    // At a 10 m ruler the divider walks the square exactly.
+    assert_eq!(c.lengths[3].ruler_m, 10.0);
+    assert!(
+        (c.lengths[3].result_m - 400.0).abs() < 1e-6,
+        "{:?}",
+        c.lengths
+    );
+}
+
+#[test]
+fn shifted_square_has_known_figures() {
+    let a = square(100.0);
+    let b = a.translate(3.0, 4.0);
+    let c = compare_enu(&b, &a, origin(), &CompareConfig::default()).unwrap();
+    let inter = 97.0 * 96.0;
+    let union = 2.0 * 10_000.0 - inter;
+    assert!((c.iou - inter / union).abs() < 1e-12);
+    assert!((c.symmetric_difference_m2 - (union - inter)).abs() < 1e-6);
+    assert!((c.centroid_offset_m - 5.0).abs() < 1e-9);
+    // The corner (0, 0) of the reference is 5 m from the shifted square's corner (3, 4).
+    assert!((c.hausdorff_m - 5.0).abs() < 1e-9, "{}", c.hausdorff_m);
+    assert!(c.boundary_offset_mean_m > 3.0 && c.boundary_offset_mean_m < 5.0);
+}
+
+#[test]
+fn offsets_match_brute_force_on_random_outlines() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let blob = |rng: &mut ChaCha8Rng, r0: f64| {
+        let n = 60;
+        let pts: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64 * std::f64::consts::TAU;
+                let r = r0 * (1.0 + rng.gen_range(-0.1..0.1));
+                (r * t.cos(), r * t.sin())
+            })
+            .collect();
+        MultiPolygon(vec![Polygon::new(LineString::from(pts), vec![])])
+    };
+    let a = blob(&mut rng, 200.0);
+    let b = blob(&mut rng, 205.0);
+    let cfg = CompareConfig::default();
+    let c = compare_enu(&a, &b, origin(), &cfg).unwrap();
+    let sa = segments(&a);
+    let sb = segments(&b);
+    let brute = |p: [f64; 2], s: &[[f64; 4]]| {
+        s.iter()
+            .map(|s| nearest::point_segment_distance(p, s))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let fwd: Vec<f64> = densify(&sb, 1.0)
+        .into_iter()
+        .map(|p| brute(p, &sa))
+        .collect();
+    let bwd = densify(&sa, 1.0)
+        .into_iter()
+        .map(|p| brute(p, &sb))
+        .fold(0.0f64, f64::max);
+    let mean = fwd.iter().sum::<f64>() / fwd.len() as f64;
+    let h = fwd.iter().copied().fold(bwd, f64::max);
+    assert!((c.boundary_offset_mean_m - mean).abs() < 1e-9);
+    assert!((c.hausdorff_m - h).abs() < 1e-9);
+    assert!((c.boundary_offset_p95_m - percentile(fwd, 0.95)).abs() < 1e-12);
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let a = square(100.0);
+    let nan = MultiPolygon(vec![
+        polygon![(x: 0.0, y: 0.0), (x: f64::NAN, y: 0.0), (x: 1.0, y: 1.0)],
+    ]);
+    assert_eq!(
+        compare_enu(&nan, &a, origin(), &CompareConfig::default()),
+        Err(CompareError::NonFinite("result"))
+    );
+    let flat = MultiPolygon(vec![
+        polygon![(x: 0.0, y: 0.0), (x: 1.0, y: 0.0), (x: 2.0, y: 0.0)],
+    ]);
+    assert_eq!(
+        compare_enu(&a, &flat, origin(), &CompareConfig::default()),
+        Err(CompareError::Empty("reference"))
+    );
+    let cfg = CompareConfig {
+        densify_step_m: 0.0,
+        ..CompareConfig::default()
+    };
+    assert!(matches!(
+        compare_enu(&a, &a, origin(), &cfg),
+        Err(CompareError::BadConfig { .. })
+    ));
+}
+
+#[test]
+fn percentile_is_nearest_rank() {
+    let v: Vec<f64> = (1..=20).map(f64::from).collect();
+    assert_eq!(percentile(v.clone(), 0.95), 19.0);
+    assert_eq!(percentile(v, 1.0), 20.0);
+    assert!(percentile(Vec::new(), 0.5).is_nan());
+}
