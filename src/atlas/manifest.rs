@@ -160,7 +160,7 @@ pub fn parse_manifest(
                 "the name is used twice; give each island its own name",
             ));
         }
-        let empty = |s: &Option<String>| s.as_deref().map_or(true, |s| s.trim().is_empty());
+        let empty = |s: &Option<String>| s.as_deref().is_none_or(|s| s.trim().is_empty());
         let source = match (empty(&r.scene), r.lat, r.lon, empty(&r.query)) {
             (false, None, None, true) => {
                 Source::Scene(base.join(r.scene.unwrap_or_default().trim()))

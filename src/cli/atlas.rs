@@ -1,11 +1,681 @@
-//! `atoll atlas` (being written).
+//! `atoll atlas MANIFEST --out DIR`: measure many islands, resumable and shardable, then
+//! `atoll atlas merge SHARD_DIR... --out DIR` to join shards. See docs/atlas.md.
+//!
+//! Layout of DIR: `islands/<slug>/` (one island's products; `DONE.json` written last marks it
+//! complete, `FAILED.txt` marks a failure, `PLANNED.json` + `orbit.esp` a planned-only island),
+//! `atlas.json` (the rows of this run, read by `merge`), `atlas-log.jsonl` (one line per event,
+//! appended), `summary.csv`, `islands.geojson` and `index.html`.
+
+use super::measure::{measure_to, MeasureOptions, MeasurePaths};
 use super::ui::Ui;
+use super::UsageError;
+use anyhow::{bail, Context, Result};
+use atoll::atlas::{
+    fnv1a64, index_html, islands_geojson, parse_manifest, summary_csv, Entry, IslandRow,
+    ManifestFormat, Shard, Source, Status,
+};
+use atoll::export::ExportConfig;
+use atoll::io::output::StagedOutput;
+use atoll::measure::MeasureConfig;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 /// Arguments of `atoll atlas`.
 #[derive(Debug, clap::Args)]
-pub struct AtlasArgs {}
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct AtlasArgs {
+    #[command(subcommand)]
+    pub command: Option<AtlasCommand>,
+    /// Manifest listing the islands (.toml with [[island]] tables, or .csv with a header row).
+    #[arg(value_name = "MANIFEST", required = true)]
+    pub manifest: Option<PathBuf>,
+    /// Atlas folder (created when missing).
+    #[arg(long, value_name = "DIR", required = true)]
+    pub out: Option<PathBuf>,
+    /// Islands measured at the same time (each also uses the shared rayon pool; set
+    /// RAYON_NUM_THREADS to bound the threads).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub jobs: usize,
+    /// Run only slice K of N (1-based): the islands at 0-based manifest position i with
+    /// i mod N = K-1.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Skip islands whose DONE.json marker matches their current inputs and options.
+    #[arg(long)]
+    pub resume: bool,
+    /// Testing aid: sleep this long before each island.
+    #[arg(long, hide = true, value_name = "MS")]
+    pub test_delay_ms: Option<u64>,
+    #[command(flatten)]
+    pub options: MeasureOptions,
+}
+
+/// Sub-modes of `atoll atlas`.
+#[derive(Debug, clap::Subcommand)]
+pub enum AtlasCommand {
+    /// Join the outputs of several shards into one atlas folder.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `atoll atlas merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// Atlas folders written by `atoll atlas --shard K/N`.
+    #[arg(value_name = "SHARD_DIR", required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Merged atlas folder (created when missing; island folders are copied into it).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// One row of `atlas.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct PositionedRow {
+    position: usize,
+    #[serde(flatten)]
+    row: IslandRow,
+}
+
+/// `atlas.json`: what one run (or merge) covered.
+#[derive(Debug, Serialize, Deserialize)]
+struct AtlasRecord {
+    atoll_version: String,
+    manifest: String,
+    shard: String,
+    islands: Vec<PositionedRow>,
+}
+
+/// `DONE.json`, the completion marker, written last into an island's folder.
+#[derive(Debug, Serialize, Deserialize)]
+struct DoneMarker {
+    atoll_version: String,
+    name: String,
+    slug: String,
+    /// FNV-1a of the options and the inputs' names, sizes and modification times.
+    fingerprint: String,
+    finished_unix_ns: u128,
+    summary: IslandRow,
+}
+
+/// What the workers share.
+struct Job<'a> {
+    dir: &'a Path,
+    config: &'a MeasureConfig,
+    export_config: Option<&'a ExportConfig>,
+    options_key: String,
+    resume: bool,
+    delay_ms: Option<u64>,
+    log: Mutex<Option<std::fs::File>>,
+}
 
 /// Runs `atoll atlas`.
-pub fn run(_args: AtlasArgs, _ui: &Ui) -> anyhow::Result<()> {
-    anyhow::bail!("atoll atlas is not built yet")
+pub fn run(args: AtlasArgs, ui: &Ui) -> Result<()> {
+    if let Some(AtlasCommand::Merge(m)) = args.command {
+        return merge(&m, ui);
+    }
+    let (Some(manifest_path), Some(dir)) = (args.manifest, args.out) else {
+        return Err(UsageError("give a MANIFEST and --out DIR".into()).into());
+    };
+    if args.jobs == 0 {
+        return Err(UsageError("--jobs must be at least 1".into()).into());
+    }
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s).map_err(|e| UsageError(e.to_string()))?,
+        None => Shard::default(),
+    };
+    let config = args.options.to_config()?;
+    let export_config = args.options.to_export_config()?;
+    let text = std::fs::read_to_string(&manifest_path)
+        .with_context(|| format!("cannot read the manifest {}", manifest_path.display()))?;
+    let base = manifest_path.parent().unwrap_or(Path::new("."));
+    let manifest = parse_manifest(&text, ManifestFormat::from_path(&manifest_path), base)
+        .with_context(|| manifest_path.display().to_string())?;
+    let mine: Vec<&Entry> = manifest
+        .islands
+        .iter()
+        .filter(|e| shard.owns(e.position))
+        .collect();
+    let islands_dir = dir.join("islands");
+    std::fs::create_dir_all(&islands_dir)
+        .with_context(|| format!("cannot create {}", islands_dir.display()))?;
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(dir.join("atlas-log.jsonl"))
+        .with_context(|| format!("cannot write into {}", dir.display()))?;
+    let job = Job {
+        dir: &dir,
+        config: &config,
+        export_config: export_config.as_ref(),
+        options_key: format!("{} {:?}", atoll::io::report::ATOLL_VERSION, args.options),
+        resume: args.resume,
+        delay_ms: args.test_delay_ms,
+        log: Mutex::new(Some(log)),
+    };
+    ui.say(&format!(
+        "atlas: {} of {} islands (shard {shard}), {} at a time, into {}",
+        mine.len(),
+        manifest.islands.len(),
+        args.jobs,
+        dir.display()
+    ));
+    let rows = run_all(&job, &mine, args.jobs, ui);
+    let positioned: Vec<PositionedRow> = mine
+        .iter()
+        .zip(rows)
+        .map(|(e, row)| PositionedRow {
+            position: e.position,
+            row,
+        })
+        .collect();
+    let record = AtlasRecord {
+        atoll_version: atoll::io::report::ATOLL_VERSION.to_string(),
+        manifest: manifest_path.display().to_string(),
+        shard: shard.to_string(),
+        islands: positioned,
+    };
+    write_atlas(&dir, &record)?;
+    finish(&dir, &record, ui)
+}
+
+/// Says how it went; an error (exit 1) when any island failed.
+fn finish(dir: &Path, record: &AtlasRecord, ui: &Ui) -> Result<()> {
+    let failed: Vec<&str> = record
+        .islands
+        .iter()
+        .filter(|r| r.row.status == Status::Failed)
+        .map(|r| r.row.name.as_str())
+        .collect();
+    let count = |s: Status| record.islands.iter().filter(|r| r.row.status == s).count();
+    ui.say(&format!(
+        "atlas: {} done, {} failed, {} planned only, {} missing; see {}",
+        count(Status::Done),
+        failed.len(),
+        count(Status::Planned),
+        count(Status::Missing),
+        dir.join("index.html").display()
+    ));
+    if !failed.is_empty() {
+        bail!(
+            "{} of {} islands failed ({}); the others are complete; see {} and islands/<slug>/FAILED.txt",
+            failed.len(),
+            record.islands.len(),
+            failed.join(", "),
+            dir.join("summary.csv").display()
+        );
+    }
+    Ok(())
+}
+
+/// Runs every entry on `jobs` worker threads; rows in entry order.
+fn run_all(job: &Job<'_>, entries: &[&Entry], jobs: usize, ui: &Ui) -> Vec<IslandRow> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let rows: Mutex<Vec<Option<IslandRow>>> = Mutex::new(vec![None; entries.len()]);
+    std::thread::scope(|s| {
+        for _ in 0..jobs.min(entries.len()).max(1) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some(entry) = entries.get(i) else { break };
+                let (row, skipped) = run_one(job, entry);
+                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                ui.say(&format!(
+                    "[{n}/{}] {}: {}{}",
+                    entries.len(),
+                    entry.name,
+                    describe(&row),
+                    if skipped {
+                        " (already done, skipped)"
+                    } else {
+                        ""
+                    }
+                ));
+                if let Ok(mut r) = rows.lock() {
+                    if let Some(slot) = r.get_mut(i) {
+                        *slot = Some(row);
+                    }
+                }
+            });
+        }
+    });
+    let rows = rows.into_inner().unwrap_or_default();
+    entries
+        .iter()
+        .zip(rows)
+        .map(|(e, r)| {
+            r.unwrap_or_else(|| {
+                IslandRow::bare(&e.name, &e.slug, Status::Missing, Some("not run".into()))
+            })
+        })
+        .collect()
+}
+
+fn describe(row: &IslandRow) -> String {
+    match row.status {
+        Status::Done => format!(
+            "area {:.0} m², {:.1} s",
+            row.area_m2.unwrap_or(f64::NAN),
+            row.duration_s.unwrap_or(0.0)
+        ),
+        s => format!(
+            "{} {}",
+            s.as_str(),
+            row.message.as_deref().unwrap_or_default()
+        ),
+    }
+}
+
+fn now_ns() -> u128 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos())
+}
+
+impl Job<'_> {
+    fn event(&self, event: &str, entry: &Entry) {
+        let line = serde_json::json!({
+            "event": event, "island": entry.name, "slug": entry.slug,
+            "pid": std::process::id(), "unix_ns": now_ns().to_string(),
+        });
+        if let Ok(mut guard) = self.log.lock() {
+            if let Some(f) = guard.as_mut() {
+                let _ = writeln!(f, "{line}");
+            }
+        }
+    }
+}
+
+/// Runs one island; the row and whether it was skipped as already done.
+fn run_one(job: &Job<'_>, entry: &Entry) -> (IslandRow, bool) {
+    let final_dir = job.dir.join("islands").join(&entry.slug);
+    remove_partials(&job.dir.join("islands"), &entry.slug);
+    let result = match &entry.source {
+        Source::Scene(scene) => {
+            let fingerprint = fingerprint(&job.options_key, scene, entry.reference.as_deref());
+            if job.resume {
+                if let Some(row) = finished(&final_dir, &fingerprint) {
+                    job.event("skipped", entry);
+                    return (row, true);
+                }
+            }
+            job.event("start", entry);
+            if let Some(ms) = job.delay_ms {
+                std::thread::sleep(std::time::Duration::from_millis(ms));
+            }
+            measure_island(job, entry, scene, &final_dir, &fingerprint)
+        }
+        source => plan_island(entry, source, &final_dir),
+    };
+    match result {
+        Ok(row) => {
+            job.event(row.status.as_str(), entry);
+            (row, false)
+        }
+        Err(err) => {
+            let message = format!("{err:#}");
+            job.event("failed", entry);
+            if let Err(e) = write_failed(&final_dir, &message) {
+                log::warn!("{}: cannot record the failure: {e:#}", final_dir.display());
+            }
+            let row = IslandRow::bare(&entry.name, &entry.slug, Status::Failed, Some(message));
+            (row, false)
+        }
+    }
+}
+
+/// The row of a finished island whose marker matches `fingerprint`.
+fn finished(dir: &Path, fingerprint: &str) -> Option<IslandRow> {
+    let text = std::fs::read_to_string(dir.join("DONE.json")).ok()?;
+    let marker: DoneMarker = serde_json::from_str(&text).ok()?;
+    (marker.fingerprint == fingerprint).then_some(marker.summary)
+}
+
+/// Removes the partial folders a killed run of this island left.
+fn remove_partials(islands: &Path, slug: &str) {
+    let prefix = format!(".partial-{slug}-");
+    let Ok(entries) = std::fs::read_dir(islands) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name
+            .strip_prefix(&prefix)
+            .is_some_and(|pid| pid.chars().all(|c| c.is_ascii_digit()))
+        {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
+/// Replaces `final_dir` with the fully written `work` folder.
+fn install(work: &Path, final_dir: &Path) -> Result<()> {
+    if final_dir.exists() {
+        std::fs::remove_dir_all(final_dir)
+            .with_context(|| format!("cannot replace {}", final_dir.display()))?;
+    }
+    std::fs::rename(work, final_dir)
+        .with_context(|| format!("cannot move {} into place", final_dir.display()))
+}
+
+/// A fresh partial folder next to the island's final folder.
+fn partial_dir(final_dir: &Path, slug: &str) -> Result<PathBuf> {
+    let parent = final_dir.parent().unwrap_or(Path::new("."));
+    let work = parent.join(format!(".partial-{slug}-{}", std::process::id()));
+    if work.exists() {
+        std::fs::remove_dir_all(&work)?;
+    }
+    std::fs::create_dir_all(&work).with_context(|| format!("cannot create {}", work.display()))?;
+    Ok(work)
+}
+
+fn measure_island(
+    job: &Job<'_>,
+    entry: &Entry,
+    scene: &Path,
+    final_dir: &Path,
+    fingerprint: &str,
+) -> Result<IslandRow> {
+    if !scene.is_dir() {
+        bail!(
+            "{}: not a scene folder (expected footage/, reconstruction/ and masks/ inside)",
+            scene.display()
+        );
+    }
+    let tracking = find_tracking(&scene.join("footage"))?;
+    let work = partial_dir(final_dir, &entry.slug)?;
+    let start = Instant::now();
+    let paths = MeasurePaths {
+        tracking: &tracking,
+        reconstruction: &scene.join("reconstruction"),
+        masks: &scene.join("masks"),
+        out: &work,
+        name: Some(entry.name.clone()),
+    };
+    let quiet = Ui { quiet: true };
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        measure_to(&paths, job.config, job.export_config, &quiet)
+    }));
+    let measured = match outcome {
+        Ok(r) => r,
+        Err(_) => Err(anyhow::anyhow!(
+            "atoll panicked on this scene (a bug: please report it)"
+        )),
+    };
+    if let Err(e) = measured {
+        let _ = std::fs::remove_dir_all(&work);
+        return Err(e.context(format!("measuring scene {}", scene.display())));
+    }
+    let report: serde_json::Value = read_json(&work.join("report.json"))?;
+    let mut row = IslandRow::from_report(&entry.name, &entry.slug, &report);
+    row.duration_s = Some(start.elapsed().as_secs_f64());
+    let marker = DoneMarker {
+        atoll_version: atoll::io::report::ATOLL_VERSION.to_string(),
+        name: entry.name.clone(),
+        slug: entry.slug.clone(),
+        fingerprint: fingerprint.to_string(),
+        finished_unix_ns: now_ns(),
+        summary: row.clone(),
+    };
+    write_atomic(
+        &work.join("DONE.json"),
+        &serde_json::to_vec_pretty(&marker)?,
+    )?;
+    install(&work, final_dir)?;
+    Ok(row)
+}
+
+/// A planned-only island: an orbit plan (orbit.esp) and PLANNED.json in its folder.
+fn plan_island(entry: &Entry, source: &Source, final_dir: &Path) -> Result<IslandRow> {
+    use atoll::io::esp::{write_esp, EspProject};
+    use atoll::plan::{plan_orbit, PlanConfig, Site};
+    const DEFAULT_EXTENT_M: f64 = 1000.0;
+    let (latitude_deg, longitude_deg, known_extent_m) = match source {
+        Source::Coordinates {
+            latitude_deg,
+            longitude_deg,
+        } => (*latitude_deg, *longitude_deg, None),
+        Source::Query(q) => {
+            let g = atoll::gazetteer::Gazetteer::embedded();
+            let place = g.locate(q).with_context(|| format!("looking up {q:?}"))?;
+            let e = place.extent_m();
+            (
+                place.latitude_deg,
+                place.longitude_deg,
+                (e > 0.0).then_some(e),
+            )
+        }
+        Source::Scene(_) => bail!("internal: a scene is not planned"),
+    };
+    let site = Site {
+        name: entry.name.clone(),
+        latitude_deg,
+        longitude_deg,
+        extent_m: entry
+            .extent_m
+            .or(known_extent_m)
+            .unwrap_or(DEFAULT_EXTENT_M),
+    };
+    let plan = plan_orbit(&site, &PlanConfig::default())?;
+    let mut esp = EspProject::from_plan(&plan);
+    esp.name = entry.slug.clone();
+    let mut bytes = Vec::new();
+    write_esp(&mut bytes, &esp)?;
+    let work = partial_dir(final_dir, &entry.slug)?;
+    write_atomic(&work.join("orbit.esp"), &bytes)?;
+    let message = format!(
+        "planned only: orbit.esp at {latitude_deg:.5}, {longitude_deg:.5} ({:.0} m across); render it in Google Earth Studio, reconstruct, and list the scene",
+        site.extent_m
+    );
+    let row = IslandRow::bare(&entry.name, &entry.slug, Status::Planned, Some(message));
+    write_atomic(
+        &work.join("PLANNED.json"),
+        &serde_json::to_vec_pretty(&row)?,
+    )?;
+    install(&work, final_dir)?;
+    Ok(row)
+}
+
+fn write_failed(final_dir: &Path, message: &str) -> Result<()> {
+    let slug = final_dir
+        .file_name()
+        .map_or("island".into(), |n| n.to_string_lossy().into_owned());
+    let work = partial_dir(final_dir, &slug)?;
+    write_atomic(&work.join("FAILED.txt"), format!("{message}\n").as_bytes())?;
+    install(&work, final_dir)
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
+    let mut f =
+        std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    f.write_all(bytes)
+        .and_then(|()| f.sync_all())
+        .with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn read_json(path: &Path) -> Result<serde_json::Value> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not valid JSON", path.display()))
+}
+
+/// FNV-1a over the options and every file below the scene (and the reference outline): relative
+/// name, size and modification time. Content is not read, so a check is cheap.
+fn fingerprint(options_key: &str, scene: &Path, reference: Option<&Path>) -> String {
+    let mut text = format!("{options_key}\n");
+    let mut files = Vec::new();
+    let mut stack = vec![scene.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        if let Ok(entries) = std::fs::read_dir(&d) {
+            for e in entries.flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else {
+                    files.push(p);
+                }
+            }
+        }
+    }
+    files.sort();
+    files.extend(reference.map(Path::to_path_buf));
+    for f in files {
+        let (len, mtime) = std::fs::metadata(&f).map_or((0, 0), |m| {
+            let t = m
+                .modified()
+                .ok()
+                .and_then(|t| t.duration_since(UNIX_EPOCH).ok())
+                .map_or(0, |d| d.as_nanos());
+            (m.len(), t)
+        });
+        let rel = f.strip_prefix(scene).unwrap_or(&f);
+        text.push_str(&format!("{}\t{len}\t{mtime}\n", rel.display()));
+    }
+    format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// The tracking JSON of a footage folder: `tracking.json`, or the only `.json` file there.
+fn find_tracking(footage: &Path) -> Result<PathBuf> {
+    let preferred = footage.join("tracking.json");
+    if preferred.is_file() {
+        return Ok(preferred);
+    }
+    let entries = std::fs::read_dir(footage)
+        .with_context(|| format!("{}: cannot list the footage folder", footage.display()))?;
+    let mut jsons: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension()
+                .is_some_and(|x| x.eq_ignore_ascii_case("json"))
+        })
+        .collect();
+    jsons.sort();
+    match jsons.len() {
+        1 => Ok(jsons.remove(0)),
+        0 => bail!("{}: no GES tracking JSON found", footage.display()),
+        n => bail!(
+            "{}: {n} JSON files and no tracking.json; name the export tracking.json",
+            footage.display()
+        ),
+    }
+}
+
+/// Writes atlas.json, summary.csv, islands.geojson and index.html into `dir` atomically.
+fn write_atlas(dir: &Path, record: &AtlasRecord) -> Result<()> {
+    let rows: Vec<IslandRow> = record.islands.iter().map(|p| p.row.clone()).collect();
+    let islands = dir.join("islands");
+    let coastlines: Vec<(IslandRow, serde_json::Value)> = rows
+        .iter()
+        .filter(|r| r.status == Status::Done)
+        .filter_map(|r| {
+            let path = islands.join(&r.slug).join("coastline.geojson");
+            path.is_file()
+                .then(|| read_json(&path).ok().map(|v| (r.clone(), v)))
+                .flatten()
+        })
+        .collect();
+    let geojson = islands_geojson(&coastlines);
+    let exists = |slug: &str, file: &str| islands.join(slug).join(file).is_file();
+    let title = format!("atoll atlas: {}", record.manifest);
+    let html = index_html(&title, &rows, &exists);
+    let csv = summary_csv(&rows);
+    let mut out = StagedOutput::create(dir)?;
+    out.write("atlas.json", |w| {
+        serde_json::to_writer_pretty(&mut *w, record)?;
+        w.write_all(b"\n")
+    })?;
+    out.write("summary.csv", |w| w.write_all(csv.as_bytes()))?;
+    out.write("islands.geojson", |w| {
+        serde_json::to_writer(&mut *w, &geojson)?;
+        w.write_all(b"\n")
+    })?;
+    out.write("index.html", |w| w.write_all(html.as_bytes()))?;
+    out.commit()?;
+    Ok(())
+}
+
+/// Copies a flat island folder into `target` (through a partial folder).
+fn copy_island(from: &Path, target: &Path, slug: &str) -> Result<()> {
+    let work = partial_dir(target, slug)?;
+    for e in std::fs::read_dir(from).with_context(|| format!("cannot list {}", from.display()))? {
+        let e = e?;
+        let p = e.path();
+        if p.is_file() {
+            std::fs::copy(&p, work.join(e.file_name()))
+                .with_context(|| format!("cannot copy {}", p.display()))?;
+        }
+    }
+    install(&work, target)
+}
+
+/// Runs `atoll atlas merge`.
+fn merge(args: &MergeArgs, ui: &Ui) -> Result<()> {
+    let out_islands = args.out.join("islands");
+    std::fs::create_dir_all(&out_islands)
+        .with_context(|| format!("cannot create {}", out_islands.display()))?;
+    let mut merged: Vec<(PositionedRow, PathBuf)> = Vec::new();
+    let mut manifests = Vec::new();
+    for shard in &args.shards {
+        let path = shard.join("atlas.json");
+        let record: AtlasRecord = serde_json::from_value(read_json(&path)?).with_context(|| {
+            format!(
+                "{}: not an atlas record (run atoll atlas into that folder first)",
+                path.display()
+            )
+        })?;
+        if !manifests.contains(&record.manifest) {
+            manifests.push(record.manifest.clone());
+        }
+        for p in record.islands {
+            let src = shard.join("islands").join(&p.row.slug);
+            match merged.iter_mut().find(|(q, _)| q.row.slug == p.row.slug) {
+                Some(slot) => {
+                    if slot.0.row.status != Status::Done && p.row.status == Status::Done {
+                        *slot = (p, src);
+                    }
+                }
+                None => merged.push((p, src)),
+            }
+        }
+    }
+    merged.sort_by(|a, b| {
+        a.0.position
+            .cmp(&b.0.position)
+            .then(a.0.row.name.cmp(&b.0.row.name))
+    });
+    for (p, src) in &merged {
+        let target = out_islands.join(&p.row.slug);
+        let same = match (src.canonicalize(), target.canonicalize()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        if src.is_dir() && !same {
+            copy_island(src, &target, &p.row.slug)?;
+        }
+    }
+    let record = AtlasRecord {
+        atoll_version: atoll::io::report::ATOLL_VERSION.to_string(),
+        manifest: manifests.join(", "),
+        shard: format!("merge of {}", args.shards.len()),
+        islands: merged.into_iter().map(|(p, _)| p).collect(),
+    };
+    write_atlas(&args.out, &record)?;
+    let failed = record
+        .islands
+        .iter()
+        .filter(|p| p.row.status == Status::Failed)
+        .count();
+    ui.say(&format!(
+        "merged {} islands from {} shards into {} ({failed} failed)",
+        record.islands.len(),
+        args.shards.len(),
+        args.out.display()
+    ));
+    Ok(())
 }
