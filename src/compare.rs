@@ -179,10 +179,10 @@ pub fn compare_enu(
     let reference = clean(reference);
     let area_result_m2 = result.unsigned_area();
     let area_reference_m2 = reference.unsigned_area();
-    if !(area_result_m2 > 0.0) {
+    if area_result_m2 <= 0.0 || area_result_m2.is_nan() {
         return Err(CompareError::Empty("result"));
     }
-    if !(area_reference_m2 > 0.0) {
+    if area_reference_m2 <= 0.0 || area_reference_m2.is_nan() {
         return Err(CompareError::Empty("reference"));
     }
     let (inter_m2, union_m2) = overlay_areas(&result, &reference)?;
