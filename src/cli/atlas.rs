@@ -385,7 +385,7 @@ fn measure_island(
             scene.display()
         );
     }
-    let tracking = find_tracking(&scene.join("footage"))?;
+    let tracking = super::run::find_tracking(&scene.join("footage"))?;
     let work = partial_dir(final_dir, &entry.slug)?;
     let start = Instant::now();
     let paths = MeasurePaths {
@@ -538,32 +538,6 @@ fn fingerprint(options_key: &str, scene: &Path, reference: Option<&Path>) -> Str
         text.push_str(&format!("{}\t{len}\t{mtime}\n", rel.display()));
     }
     format!("{:016x}", fnv1a64(text.as_bytes()))
-}
-
-/// The tracking JSON of a footage folder: `tracking.json`, or the only `.json` file there.
-fn find_tracking(footage: &Path) -> Result<PathBuf> {
-    let preferred = footage.join("tracking.json");
-    if preferred.is_file() {
-        return Ok(preferred);
-    }
-    let entries = std::fs::read_dir(footage)
-        .with_context(|| format!("{}: cannot list the footage folder", footage.display()))?;
-    let mut jsons: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension()
-                .is_some_and(|x| x.eq_ignore_ascii_case("json"))
-        })
-        .collect();
-    jsons.sort();
-    match jsons.len() {
-        1 => Ok(jsons.remove(0)),
-        0 => bail!("{}: no GES tracking JSON found", footage.display()),
-        n => bail!(
-            "{}: {n} JSON files and no tracking.json; name the export tracking.json",
-            footage.display()
-        ),
-    }
 }
 
 /// Writes atlas.json, summary.csv, islands.geojson and index.html into `dir` atomically.

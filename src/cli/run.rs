@@ -46,7 +46,7 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
 }
 
 /// The tracking JSON of a footage folder: `tracking.json`, or the only `.json` file there.
-fn find_tracking(footage: &Path) -> Result<PathBuf> {
+pub(crate) fn find_tracking(footage: &Path) -> Result<PathBuf> {
     let preferred = footage.join("tracking.json");
     if preferred.is_file() {
         return Ok(preferred);
