@@ -12,6 +12,7 @@
 //! [`ReferenceSelection`] picks features by name or by one attribute; `crs_override`
 //! (`--reference-crs`) replaces whatever CRS the file declares (or lacks).
 
+mod gpkg;
 mod shp;
 
 use crate::crs::{Crs, CrsError};
@@ -117,6 +118,9 @@ pub enum ReferenceError {
     /// Not a valid Shapefile.
     #[error("not a valid Shapefile: {0}")]
     Shapefile(String),
+    /// Not a readable GeoPackage.
+    #[error("not a readable GeoPackage: {0}")]
+    GeoPackage(String),
     /// The CRS is not supported.
     #[error(transparent)]
     Crs(#[from] CrsError),
@@ -144,7 +148,7 @@ pub enum ReferenceError {
         crs: String,
     },
     /// A file type that is not read.
-    #[error("unsupported reference format {0:?}; give a .geojson/.json, or a .shp (with .dbf and .prj); convert GeoPackage with ogr2ogr out.shp in.gpkg")]
+    #[error("unsupported reference format {0:?}; give a .geojson/.json, a .shp (with .dbf and .prj) or a .gpkg")]
     UnsupportedFormat(String),
 }
 
@@ -164,7 +168,7 @@ struct RawFeature {
     attributes: Vec<(String, String)>,
 }
 
-/// Reads a reference outline file, by extension: `.geojson`/`.json` or `.shp`.
+/// Reads a reference outline file, by extension: `.geojson`/`.json`, `.shp` or `.gpkg`.
 ///
 /// ```no_run
 /// use atoll::io::reference::{read_reference_file, ReferenceOptions, ReferenceSelection};
@@ -190,8 +194,12 @@ pub fn read_reference_file(
             let text = std::fs::read_to_string(path).map_err(|e| err(e.into()))?;
             parse_reference_geojson(&text, opts).map_err(err)
         }
-        "shp" => {
-            let (features, file_crs) = shp::read(path).map_err(err)?;
+        "shp" | "gpkg" => {
+            let (features, file_crs) = if ext == "shp" {
+                shp::read(path).map_err(err)?
+            } else {
+                gpkg::read(path).map_err(err)?
+            };
             let crs = match opts.crs_override {
                 Some(c) => c,
                 None => file_crs.map_err(err)?,
