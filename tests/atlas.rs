@@ -218,6 +218,12 @@ fn atlas_survives_a_failure_and_a_kill_and_resumes_without_recomputing() {
         assert!(lo <= area && area <= hi, "{r:?}");
         assert!(r[7].parse::<f64>().unwrap() > 0.0, "coastline length {r:?}");
     }
+    // Island C has a reference outline (its own true outline): compared after measuring.
+    let c = rows.iter().find(|r| r[1] == "island-c").expect("island C");
+    let iou: f64 = c[11].parse().expect("reference_iou");
+    assert!(iou > 0.9, "IoU of island C with its reference: {c:?}");
+    assert!(out.join("islands/island-c/comparison.json").is_file());
+    assert!(rows.iter().find(|r| r[1] == "island-a").unwrap()[11].is_empty());
     let geo = read_json(&out.join("islands.geojson"));
     let names: std::collections::BTreeSet<&str> = geo["features"]
         .as_array()

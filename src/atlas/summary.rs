@@ -55,6 +55,12 @@ pub struct IslandRow {
     pub rmse_m: Option<f64>,
     /// Wall time of the island's run, seconds.
     pub duration_s: Option<f64>,
+    /// IoU of the coastline with the manifest's reference outline.
+    #[serde(default)]
+    pub reference_iou: Option<f64>,
+    /// Relative area error against the reference outline.
+    #[serde(default)]
+    pub reference_area_error: Option<f64>,
     /// Error for failed islands, a note for planned ones.
     pub message: Option<String>,
 }
@@ -74,6 +80,8 @@ impl IslandRow {
             geodesic_area_m2: None,
             rmse_m: None,
             duration_s: None,
+            reference_iou: None,
+            reference_area_error: None,
             message,
         }
     }
@@ -122,7 +130,7 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 }
 
 const CSV_HEADER: &str = "name,slug,status,area_m2,area_low_m2,area_high_m2,area_paper_m2,\
-coastline_length_m,ruler_m,geodesic_area_m2,rmse_m,duration_s,message";
+coastline_length_m,ruler_m,geodesic_area_m2,rmse_m,duration_s,reference_iou,reference_area_error,message";
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
@@ -163,6 +171,8 @@ pub fn summary_csv(rows: &[IslandRow]) -> String {
             num(r.geodesic_area_m2),
             num(r.rmse_m),
             num(r.duration_s),
+            num(r.reference_iou),
+            num(r.reference_area_error),
             csv_field(r.message.as_deref().unwrap_or("")),
         ];
         out.push_str(&cells.join(","));

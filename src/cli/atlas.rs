@@ -411,6 +411,24 @@ fn measure_island(
     }
     let report: serde_json::Value = read_json(&work.join("report.json"))?;
     let mut row = IslandRow::from_report(&entry.name, &entry.slug, &report);
+    if let Some(reference) = entry.reference.as_deref() {
+        // A reference problem does not undo the measurement: the island stays done and the
+        // summary says why it has no comparison.
+        let compared = super::compare::compare_to(
+            &work.join("coastline.geojson"),
+            reference,
+            &atoll::io::reference::ReferenceOptions::default(),
+            &atoll::compare::CompareConfig::default(),
+            &work,
+        );
+        match compared {
+            Ok((c, _)) => {
+                row.reference_iou = Some(c.iou);
+                row.reference_area_error = Some(c.area_relative_error);
+            }
+            Err(e) => row.message = Some(format!("comparison with the reference failed: {e:#}")),
+        }
+    }
     row.duration_s = Some(start.elapsed().as_secs_f64());
     let marker = DoneMarker {
         atoll_version: atoll::io::report::ATOLL_VERSION.to_string(),

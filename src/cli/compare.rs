@@ -12,7 +12,7 @@ use atoll::io::output::StagedOutput;
 use atoll::io::reference::{read_reference_file, ReferenceOptions, ReferenceSelection};
 use geo::MultiPolygon;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `atoll compare`.
 #[derive(Debug, clap::Args)]
@@ -81,52 +81,11 @@ pub fn run(args: CompareArgs, ui: &Ui) -> Result<()> {
         rulers_m: args.rulers_m.clone().unwrap_or(defaults.rulers_m),
     };
     let out_dir = args.out.clone().unwrap_or(default_out);
-    let mut staged = StagedOutput::create(&out_dir)?;
-    let result = read_outline_file(&result_file)?;
-    let reference = read_reference_file(
-        &args.reference,
-        &ReferenceOptions {
-            selection,
-            crs_override,
-        },
-    )?;
-    let comparison = compare(&result, &reference.polygons_lonlat, &cfg).with_context(|| {
-        format!(
-            "comparing {} with {}",
-            result_file.display(),
-            args.reference.display()
-        )
-    })?;
-    let file = ComparisonFile {
-        atoll_version: env!("CARGO_PKG_VERSION"),
-        result: result_file.display().to_string(),
-        reference: args.reference.display().to_string(),
-        reference_crs: format!("EPSG:{} ({})", reference.crs.epsg(), reference.crs.name()),
-        reference_features: reference.features,
-        reference_names: &reference.names,
-        config: &cfg,
-        comparison: &comparison,
+    let opts = ReferenceOptions {
+        selection,
+        crs_override,
     };
-    staged.write("comparison.json", |w| {
-        serde_json::to_writer_pretty(&mut *w, &file)?;
-        writeln!(w)
-    })?;
-    let frame = LocalFrame::new(comparison.origin);
-    let enu = |mp: &MultiPolygon<f64>| {
-        MultiPolygon(
-            mp.0.iter()
-                .map(|p| lonlat_polygon_to_enu(p, &frame))
-                .collect(),
-        )
-    };
-    let svg = overlay_svg(
-        &enu(&result),
-        &enu(&reference.polygons_lonlat),
-        &OverlayStyle::default(),
-    );
-    let html = page(&file, &svg);
-    staged.write("comparison.html", |w| w.write_all(html.as_bytes()))?;
-    let written = staged.commit()?;
+    let (comparison, written) = compare_to(&result_file, &args.reference, &opts, &cfg, &out_dir)?;
     for line in summary(&comparison) {
         ui.say(&line);
     }
@@ -186,4 +145,56 @@ fn page(file: &ComparisonFile<'_>, svg: &str) -> String {
         escape(&file.reference_crs),
         file.reference_features
     )
+}
+
+/// Compares a coastline GeoJSON with a reference outline and writes comparison.json and
+/// comparison.html into `out_dir` (atomically). Returns the comparison and the files written.
+pub fn compare_to(
+    result_file: &Path,
+    reference_file: &Path,
+    opts: &ReferenceOptions,
+    cfg: &CompareConfig,
+    out_dir: &Path,
+) -> Result<(Comparison, Vec<PathBuf>)> {
+    let mut staged = StagedOutput::create(out_dir)?;
+    let result = read_outline_file(result_file)?;
+    let reference = read_reference_file(reference_file, opts)?;
+    let comparison = compare(&result, &reference.polygons_lonlat, cfg).with_context(|| {
+        format!(
+            "comparing {} with {}",
+            result_file.display(),
+            reference_file.display()
+        )
+    })?;
+    let file = ComparisonFile {
+        atoll_version: env!("CARGO_PKG_VERSION"),
+        result: result_file.display().to_string(),
+        reference: reference_file.display().to_string(),
+        reference_crs: format!("EPSG:{} ({})", reference.crs.epsg(), reference.crs.name()),
+        reference_features: reference.features,
+        reference_names: &reference.names,
+        config: cfg,
+        comparison: &comparison,
+    };
+    staged.write("comparison.json", |w| {
+        serde_json::to_writer_pretty(&mut *w, &file)?;
+        writeln!(w)
+    })?;
+    let frame = LocalFrame::new(comparison.origin);
+    let enu = |mp: &MultiPolygon<f64>| {
+        MultiPolygon(
+            mp.0.iter()
+                .map(|p| lonlat_polygon_to_enu(p, &frame))
+                .collect(),
+        )
+    };
+    let svg = overlay_svg(
+        &enu(&result),
+        &enu(&reference.polygons_lonlat),
+        &OverlayStyle::default(),
+    );
+    let html = page(&file, &svg);
+    staged.write("comparison.html", |w| w.write_all(html.as_bytes()))?;
+    let written = staged.commit()?;
+    Ok((comparison, written))
 }
