@@ -46,23 +46,10 @@ fn scenes(h: &Harness) {
         let outline = format!("{name}.geojson");
         write_outline(h, &outline, lon, lat, wobble);
         let out = format!("scenes/{name}");
-        h.atoll([
-            "synth",
-            &outline,
-            "--out",
-            &out,
-            "--frames",
-            "24",
-            "--size",
-            "480x270",
-            "--model-width",
-            "126",
-            "--keep",
-            "0.2",
-            "--seed",
-            seed,
-        ])
-        .success();
+        let mut args = vec!["synth", outline.as_str(), "--out", out.as_str()];
+        args.extend(common::SMALL_SCENE);
+        args.extend(["--seed", seed]);
+        h.atoll(args).success();
     }
     std::fs::remove_dir_all(h.path("scenes/broken/masks")).expect("masks removed");
 }

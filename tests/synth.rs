@@ -47,16 +47,7 @@ fn write_outline(h: &Harness) -> std::path::PathBuf {
     path
 }
 
-const SMALL: [&str; 8] = [
-    "--frames",
-    "24",
-    "--size",
-    "480x270",
-    "--model-width",
-    "126",
-    "--keep",
-    "0.2",
-];
+const SMALL: [&str; 8] = common::SMALL_SCENE;
 
 fn synth(h: &Harness, out: &str, extra: &[&str]) {
     let outline = write_outline(h);

@@ -102,3 +102,16 @@ pub fn files_below(dir: &Path) -> Vec<String> {
     out.sort();
     out
 }
+
+/// `atoll synth` options for a small, fast test scene (24 frames, 480×270 masks, 126 px model,
+/// 20 % of the points kept).
+pub const SMALL_SCENE: [&str; 8] = [
+    "--frames",
+    "24",
+    "--size",
+    "480x270",
+    "--model-width",
+    "126",
+    "--keep",
+    "0.2",
+];
