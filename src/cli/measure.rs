@@ -219,6 +219,7 @@ impl MeasureOptions {
                 ProjectArg::Tracking => ProjectWith::Tracking,
             },
             paper_pass: !self.no_paper,
+            ..MeasureConfig::default()
         })
     }
 }
