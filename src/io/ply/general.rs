@@ -149,6 +149,11 @@ pub(super) fn skip_element<R: BufRead>(
     e: &Element,
     format: Format,
 ) -> Result<(), PlyError> {
+    // Records without properties hold no data, whatever their claimed count (in ASCII, reading
+    // 10^18 of them one by one would never end).
+    if e.props.is_empty() {
+        return Ok(());
+    }
     if format != Format::Ascii {
         if let Some(size) = e.fixed_size() {
             let want = e.count.saturating_mul(size as u64);

@@ -398,3 +398,25 @@ fn ply_throughput() {
         );
     }
 }
+
+#[test]
+fn elements_without_properties_are_skipped_at_once_whatever_their_count() {
+    // An ASCII element of no properties claiming 10^18 records used to be skipped one record
+    // at a time (found by the `ply` fuzz target as a timeout).
+    for format in ["ascii", "binary_little_endian"] {
+        let mut text = format!(
+            "ply\nformat {format} 1.0\nelement junk 1000000000000000000\nelement vertex 1\n\
+             property float x\nproperty float y\nproperty float z\nend_header\n"
+        )
+        .into_bytes();
+        if format == "ascii" {
+            text.extend_from_slice(b"1 2 3\n");
+        } else {
+            for v in [1.0f32, 2.0, 3.0] {
+                text.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        let cloud = read_ply(&text[..]).unwrap();
+        assert_eq!(cloud.positions, vec![[1.0, 2.0, 3.0]], "{format}");
+    }
+}
