@@ -9,6 +9,7 @@ use std::cmp::Ordering;
 use std::fs::File;
 use std::io::{BufReader, Read, Write};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use png::{BitDepth, ColorType, Transformations};
 
@@ -60,6 +61,23 @@ pub enum MaskError {
         /// Height, pixels.
         height: u32,
     },
+    /// A mask's size differs from the first mask's.
+    #[error(
+        "image size {width}×{height} differs from {first_width}×{first_height} of the first mask \
+         ({first}); every mask must be one frame of the same render"
+    )]
+    SizeMismatch {
+        /// Width, pixels.
+        width: u32,
+        /// Height, pixels.
+        height: u32,
+        /// The first mask's width, pixels.
+        first_width: u32,
+        /// The first mask's height, pixels.
+        first_height: u32,
+        /// The first mask's file name.
+        first: String,
+    },
     /// The encoder failed (usually the writer's I/O error).
     #[error("cannot write PNG: {0}")]
     Encode(#[from] png::EncodingError),
@@ -97,14 +115,16 @@ pub fn read_mask<R: Read>(r: R) -> Result<Mask, MaskError> {
     let mut decoder = png::Decoder::new(r);
     decoder.set_transformations(Transformations::EXPAND);
     decoder.set_ignore_text_chunk(true);
-    let mut reader = decoder.read_info()?;
-    let (width, height, interlaced) = {
-        let info = reader.info();
-        (info.width, info.height, info.interlaced)
+    // The size is checked from the IHDR chunk alone, before the decoder reads further.
+    let (width, height) = {
+        let info = decoder.read_header_info()?;
+        (info.width, info.height)
     };
     if u64::from(width) * u64::from(height) > MAX_MASK_PIXELS {
         return Err(MaskError::TooLarge { width, height });
     }
+    let mut reader = decoder.read_info()?;
+    let interlaced = reader.info().interlaced;
     let (color, depth) = reader.output_color_type();
     let (samples, colours) = match color {
         ColorType::Grayscale => (1, 1),
@@ -245,7 +265,8 @@ fn natural_cmp(a: &str, b: &str) -> Ordering {
 }
 
 /// Mask files read one at a time, on demand, in the given order: the measurement's
-/// [`MaskSource`](crate::measure::MaskSource) for a folder of PNGs.
+/// [`MaskSource`](crate::measure::MaskSource) for a folder of PNGs. Every mask must have the
+/// size of the first one; a mask of another size is an error naming it.
 ///
 /// ```no_run
 /// use atoll::io::masks::MaskFiles;
@@ -257,12 +278,43 @@ fn natural_cmp(a: &str, b: &str) -> Ordering {
 #[derive(Debug, Clone)]
 pub struct MaskFiles {
     paths: Vec<PathBuf>,
+    /// The first mask's size, from its header, read once (`None` when it has none).
+    first_size: OnceLock<Option<(u32, u32)>>,
 }
 
 impl MaskFiles {
     /// The masks at `paths`, frame `i` at `paths[i]`.
     pub fn new(paths: Vec<PathBuf>) -> MaskFiles {
-        MaskFiles { paths }
+        MaskFiles {
+            paths,
+            first_size: OnceLock::new(),
+        }
+    }
+
+    /// Reads mask `index`, checking its size against the first mask's.
+    fn read_checked(&self, path: &Path) -> Result<Mask, InputError> {
+        let mask = read_mask_file(path)?;
+        let first = self.paths.first().map(PathBuf::as_path);
+        let first_size = *self
+            .first_size
+            .get_or_init(|| first.and_then(|p| read_mask_size_file(p).ok()));
+        match (first, first_size) {
+            (Some(first), Some((w, h))) if (mask.width(), mask.height()) != (w, h) => {
+                Err(InputError::new(
+                    path,
+                    MaskError::SizeMismatch {
+                        width: mask.width(),
+                        height: mask.height(),
+                        first_width: w,
+                        first_height: h,
+                        first: first
+                            .file_name()
+                            .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+                    },
+                ))
+            }
+            _ => Ok(mask),
+        }
     }
 
     /// The mask PNGs of a folder in natural name order ([`list_masks`]).
@@ -286,7 +338,7 @@ impl crate::measure::MaskSource for MaskFiles {
             .paths
             .get(index)
             .ok_or_else(|| format!("no mask for frame {index}"))?;
-        Ok(read_mask_file(path)?)
+        Ok(self.read_checked(path)?)
     }
 }
 
@@ -564,6 +616,25 @@ mod tests {
             "{e}"
         );
         assert!(read_mask_size_file(&dir.path().join("bad.png")).is_err());
+    }
+
+    #[test]
+    fn a_mask_of_another_size_than_the_first_is_an_error_naming_it() {
+        use crate::measure::MaskSource;
+        let dir = tempfile::tempdir().unwrap();
+        for (name, (w, h)) in [("f1.png", (8, 4)), ("f2.png", (8, 4)), ("f3.png", (4, 8))] {
+            let file = File::create(dir.path().join(name)).unwrap();
+            write_mask(file, &random_mask(w, h, 1)).unwrap();
+        }
+        let masks = MaskFiles::from_dir(dir.path()).unwrap();
+        assert_eq!(masks.mask(1).unwrap().width(), 8);
+        let e = masks.mask(2).unwrap_err().to_string();
+        assert!(
+            e.contains("f3.png: invalid mask PNG: image size 4×8 differs"),
+            "{e}"
+        );
+        assert!(e.contains("8×4 of the first mask (f1.png)"), "{e}");
+        assert!(masks.mask(0).is_ok());
     }
 
     /// Read and write times of 150 full-HD masks. Prints only; run with
