@@ -1,0 +1,589 @@
+//! The bad-input corpus: `atoll run` and `atoll measure` on small generated scenes with one file
+//! broken each. Every case must exit with code 1, print one `atoll: error: ...` line that names
+//! the offending file, never panic, and leave no product and no staging folder in `--out`.
+//! docs/robustness.md lists the cases and their messages.
+
+mod common;
+
+use common::{files_below, repo_root, Harness, SMALL_SCENE};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// A small clean scene, generated once per test run.
+fn base_scene() -> &'static Path {
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    CELL.get_or_init(|| {
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("scenes/bad-input");
+        let outline = repo_root().join("samples/liberty/outline.geojson");
+        let mut args: Vec<String> = vec![
+            "synth".into(),
+            outline.display().to_string(),
+            "--out".into(),
+            dir.display().to_string(),
+            "--force".into(),
+            "-q".into(),
+            "--seed".into(),
+            "3".into(),
+        ];
+        args.extend(SMALL_SCENE.iter().map(|s| s.to_string()));
+        Harness::new().atoll(&args).success();
+        dir
+    })
+}
+
+/// A private copy of the base scene at `h`'s `scene/`, to break.
+fn scene_copy(h: &Harness) -> PathBuf {
+    let to = h.path("scene");
+    copy_tree(base_scene(), &to);
+    to
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    for rel in files_below(from) {
+        let target = to.join(&rel);
+        std::fs::create_dir_all(target.parent().unwrap()).unwrap();
+        std::fs::copy(from.join(&rel), target).unwrap();
+    }
+}
+
+fn ply_path(scene: &Path) -> PathBuf {
+    scene.join("reconstruction/pcd/combined_pcd.ply")
+}
+
+fn mask_paths(scene: &Path) -> Vec<PathBuf> {
+    atoll::io::masks::list_masks(&scene.join("masks")).unwrap()
+}
+
+/// Runs `atoll run SCENE --out OUT -q` and checks the failure contract; returns stderr.
+fn run_fails(h: &Harness, scene: &Path, names: &Path) -> String {
+    let out = h.path("out");
+    let run = h.atoll([
+        "run".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    check_failure(&run, &out, names)
+}
+
+/// The failure contract: exit code 1, one `atoll: error:` line naming `names`, no panic, and
+/// nothing left in `out` (no product, no `.atoll-partial-*` staging folder).
+fn check_failure(run: &common::Run, out: &Path, names: &Path) -> String {
+    let stderr = run.stderr();
+    assert_eq!(run.code(), 1, "exit code; stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let lines: Vec<&str> = stderr.trim_end().lines().collect();
+    assert_eq!(lines.len(), 1, "one line: {stderr}");
+    assert!(lines[0].starts_with("atoll: error: "), "{stderr}");
+    let name = names.display().to_string();
+    assert!(stderr.contains(&name), "does not name {name}: {stderr}");
+    assert_no_output(out);
+    eprintln!("{stderr}");
+    stderr
+}
+
+/// `out` is absent or empty: no file below it and no staging folder in it.
+fn assert_no_output(out: &Path) {
+    if out.exists() {
+        assert!(files_below(out).is_empty(), "left: {:?}", files_below(out));
+        let entries: Vec<_> = std::fs::read_dir(out)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        assert!(entries.is_empty(), "left in the out folder: {entries:?}");
+    }
+}
+
+fn ply_header(count: u64) -> Vec<u8> {
+    format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {count}\nproperty float x\n\
+         property float y\nproperty float z\nend_header\n"
+    )
+    .into_bytes()
+}
+
+fn floats(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+// --- PLY -------------------------------------------------------------------------------------
+
+#[test]
+fn ply_header_claiming_1e12_points_fails_before_allocating() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let ply = ply_path(&scene);
+    let mut bytes = ply_header(1_000_000_000_000);
+    bytes.extend(floats(&[1.0; 30]));
+    std::fs::write(&ply, bytes).unwrap();
+    let err = run_fails(&h, &scene, &ply);
+    assert!(err.contains("claims 1000000000000"), "{err}");
+}
+
+#[test]
+fn ply_truncated_body_names_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let ply = ply_path(&scene);
+    let bytes = std::fs::read(&ply).unwrap();
+    std::fs::write(&ply, &bytes[..bytes.len() - 7]).unwrap();
+    let err = run_fails(&h, &scene, &ply);
+    assert!(err.contains("truncated"), "{err}");
+}
+
+#[test]
+fn ply_truncated_header_names_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let ply = ply_path(&scene);
+    std::fs::write(
+        &ply,
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n",
+    )
+    .unwrap();
+    let err = run_fails(&h, &scene, &ply);
+    assert!(err.contains("ends before end_header"), "{err}");
+}
+
+#[test]
+fn ply_lying_count_in_ascii_names_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let ply = ply_path(&scene);
+    let text = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n\
+                property float z\nend_header\n0 0 0\n1 1 1\n";
+    std::fs::write(&ply, text).unwrap();
+    let err = run_fails(&h, &scene, &ply);
+    assert!(err.contains("vertex"), "{err}");
+}
+
+#[test]
+fn ply_without_z_names_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let ply = ply_path(&scene);
+    let text = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+                property list uchar float z\nend_header\n0 0 1 5\n";
+    std::fs::write(&ply, text).unwrap();
+    let err = run_fails(&h, &scene, &ply);
+    assert!(err.contains("no scalar property \"z\""), "{err}");
+}
+
+#[test]
+fn ply_nan_coordinate_names_the_file_and_the_vertex() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let ply = ply_path(&scene);
+    let mut bytes = ply_header(3);
+    bytes.extend(floats(&[0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 2.0, f32::NAN, 2.0]));
+    std::fs::write(&ply, bytes).unwrap();
+    let err = run_fails(&h, &scene, &ply);
+    assert!(err.contains("vertex 2 has a non-finite position"), "{err}");
+}
+
+#[test]
+fn ply_infinite_coordinate_names_the_file_and_the_vertex() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let ply = ply_path(&scene);
+    let text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n\
+                property double z\nend_header\n0 0 0\n1e39 -inf 2\n";
+    std::fs::write(&ply, text).unwrap();
+    let err = run_fails(&h, &scene, &ply);
+    assert!(err.contains("vertex 1 has a non-finite position"), "{err}");
+}
+
+#[test]
+fn ply_with_no_points_names_the_reconstruction() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    std::fs::write(ply_path(&scene), ply_header(0)).unwrap();
+    let err = run_fails(&h, &scene, &scene.join("reconstruction"));
+    assert!(err.contains("point cloud is empty"), "{err}");
+}
+
+// --- Tracking and poses ----------------------------------------------------------------------
+
+fn tracking_path(scene: &Path) -> PathBuf {
+    scene.join("footage/tracking.json")
+}
+
+fn edit_tracking(scene: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let path = tracking_path(scene);
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    edit(&mut v);
+    std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
+}
+
+#[test]
+fn truncated_tracking_names_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let path = tracking_path(&scene);
+    let text = std::fs::read(&path).unwrap();
+    std::fs::write(&path, &text[..text.len() / 3]).unwrap();
+    let err = run_fails(&h, &scene, &path);
+    assert!(err.contains("EOF"), "{err}");
+}
+
+#[test]
+fn tracking_frame_count_disagreeing_names_the_counts() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    edit_tracking(&scene, |v| {
+        v["cameraFrames"].as_array_mut().unwrap().pop();
+    });
+    let err = run_fails(&h, &scene, &scene);
+    assert!(err.contains("frame counts disagree"), "{err}");
+    assert!(err.contains("tracking has 23"), "{err}");
+}
+
+#[test]
+fn intrinsics_disagreeing_with_poses_name_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let path = scene.join("reconstruction/intrinsic.txt");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let kept: Vec<&str> = text.lines().skip(1).collect();
+    std::fs::write(&path, kept.join("\n")).unwrap();
+    let err = run_fails(&h, &scene, &path);
+    assert!(err.contains("found 23 intrinsics lines"), "{err}");
+}
+
+#[test]
+fn poses_frame_count_disagreeing_names_the_counts() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    for file in ["camera_poses.txt", "intrinsic.txt"] {
+        let path = scene.join("reconstruction").join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let kept: Vec<&str> = text.lines().skip(1).collect();
+        std::fs::write(&path, kept.join("\n")).unwrap();
+    }
+    let err = run_fails(&h, &scene, &scene);
+    assert!(err.contains("reconstruction has 23 poses"), "{err}");
+}
+
+#[test]
+fn nan_in_poses_names_the_file_and_line() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let path = scene.join("reconstruction/camera_poses.txt");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut values: Vec<&str> = lines[4].split_whitespace().collect();
+    values[3] = "NaN";
+    lines[4] = values.join(" ");
+    std::fs::write(&path, lines.join("\n")).unwrap();
+    let err = run_fails(&h, &scene, &path);
+    assert!(err.contains("line 5, value 4: NaN is not finite"), "{err}");
+}
+
+#[test]
+fn nan_in_tracking_names_the_file() {
+    // JSON has no NaN; a huge number overflows to infinity and is refused by the parser.
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let path = tracking_path(&scene);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let broken = text.replacen("\"altitude\":", "\"altitude\": 1e999, \"x\":", 1);
+    assert_ne!(broken, text);
+    std::fs::write(&path, broken).unwrap();
+    let err = run_fails(&h, &scene, &path);
+    assert!(
+        err.contains("invalid Google Earth Studio tracking JSON"),
+        "{err}"
+    );
+}
+
+#[test]
+fn tracked_cameras_all_at_one_point_fail_cleanly() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    edit_tracking(&scene, |v| {
+        let first = v["cameraFrames"][0]["coordinate"].clone();
+        for f in v["cameraFrames"].as_array_mut().unwrap() {
+            f["coordinate"] = first.clone();
+        }
+    });
+    let err = run_fails(&h, &scene, &scene);
+    assert!(err.contains("aligning"), "{err}");
+}
+
+#[test]
+#[ignore = "needs: src/cli/measure.rs measure_to names the tracking file on \
+            MeasureError::Align(Degenerate) of the tracked side (e.g. context \
+            \"{tracking}: the tracked cameras ...\")"]
+fn tracked_cameras_all_at_one_point_name_the_tracking_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    edit_tracking(&scene, |v| {
+        let first = v["cameraFrames"][0]["coordinate"].clone();
+        for f in v["cameraFrames"].as_array_mut().unwrap() {
+            f["coordinate"] = first.clone();
+        }
+    });
+    run_fails(&h, &scene, &tracking_path(&scene));
+}
+
+#[test]
+fn reconstructed_cameras_all_at_one_point_fail_cleanly() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let path = scene.join("reconstruction/camera_poses.txt");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let first = text.lines().next().unwrap().to_string();
+    let same: Vec<&str> = text.lines().map(|_| first.as_str()).collect();
+    std::fs::write(&path, same.join("\n")).unwrap();
+    let err = run_fails(&h, &scene, &scene);
+    assert!(err.contains("aligning"), "{err}");
+}
+
+// --- Masks -----------------------------------------------------------------------------------
+
+fn rewrite_masks(scene: &Path, f: impl Fn(u32, u32) -> atoll::mask::Mask) {
+    for path in mask_paths(scene) {
+        let m = atoll::io::masks::read_mask_file(&path).unwrap();
+        let file = std::fs::File::create(&path).unwrap();
+        atoll::io::masks::write_mask(file, &f(m.width(), m.height())).unwrap();
+    }
+}
+
+fn full(w: u32, h: u32) -> atoll::mask::Mask {
+    atoll::mask::Mask::new(w, h, vec![true; (w * h) as usize]).unwrap()
+}
+
+#[test]
+fn empty_masks_fail_cleanly() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    rewrite_masks(&scene, atoll::mask::Mask::empty);
+    let err = run_fails(&h, &scene, &scene);
+    assert!(err.contains("island points"), "{err}");
+}
+
+#[test]
+#[ignore = "needs: src/measure.rs a typed MeasureError::NoIslandInMasks (\"no frame's mask \
+            marks any island pixel\") raised before voting, and src/cli/measure.rs naming the \
+            masks folder with it"]
+fn empty_masks_name_the_masks_folder() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    rewrite_masks(&scene, atoll::mask::Mask::empty);
+    let err = run_fails(&h, &scene, &scene.join("masks"));
+    assert!(err.contains("no frame's mask marks any island"), "{err}");
+}
+
+#[test]
+#[ignore = "needs: src/measure.rs a typed MeasureError::AllMasksFull (\"every mask marks every \
+            pixel as island\") raised before voting, and src/cli/measure.rs naming the masks \
+            folder with it"]
+fn all_white_masks_name_the_masks_folder() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    rewrite_masks(&scene, full);
+    let err = run_fails(&h, &scene, &scene.join("masks"));
+    assert!(err.contains("every pixel"), "{err}");
+}
+
+#[test]
+fn one_mask_of_the_wrong_size_names_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let bad = mask_paths(&scene)[5].clone();
+    let file = std::fs::File::create(&bad).unwrap();
+    atoll::io::masks::write_mask(file, &full(100, 100)).unwrap();
+    let err = run_fails(&h, &scene, &bad);
+    assert!(err.contains("100×100"), "{err}");
+}
+
+#[test]
+#[ignore = "needs: src/measure.rs (or src/cli/measure.rs) refuses masks whose aspect ratio \
+            differs from the tracking's width×height, naming the first mask file"]
+fn masks_of_another_aspect_ratio_name_the_first_mask() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    rewrite_masks(&scene, |_, _| full(100, 100));
+    run_fails(&h, &scene, &mask_paths(&scene)[0]);
+}
+
+#[test]
+fn corrupt_mask_names_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let bad = mask_paths(&scene)[7].clone();
+    let bytes = std::fs::read(&bad).unwrap();
+    std::fs::write(&bad, &bytes[..bytes.len() / 2]).unwrap();
+    let err = run_fails(&h, &scene, &bad);
+    assert!(err.contains("invalid mask PNG"), "{err}");
+}
+
+#[test]
+fn mask_claiming_a_huge_size_names_the_file() {
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let bad = mask_paths(&scene)[0].clone();
+    // A valid IHDR for 100 000 × 100 000 pixels and nothing else.
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = b"IHDR".to_vec();
+    ihdr.extend(100_000u32.to_be_bytes());
+    ihdr.extend(100_000u32.to_be_bytes());
+    ihdr.extend([1, 0, 0, 0, 0]);
+    png.extend(13u32.to_be_bytes());
+    png.extend(&ihdr);
+    png.extend(crc32(&ihdr).to_be_bytes());
+    std::fs::write(&bad, png).unwrap();
+    let err = run_fails(&h, &scene, &bad);
+    assert!(err.contains("exceeds"), "{err}");
+}
+
+/// CRC-32 (ISO 3309, as PNG uses).
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+// --- Paths and output ------------------------------------------------------------------------
+
+#[test]
+fn non_utf8_scene_path_works() {
+    use std::os::unix::ffi::OsStrExt;
+    let h = Harness::new();
+    let name = std::ffi::OsStr::from_bytes(b"scene-\xff\xfe-island");
+    let scene = h.root().join(name);
+    copy_tree(base_scene(), &scene);
+    let out = h.root().join(std::ffi::OsStr::from_bytes(b"out-\xff"));
+    let run = h.atoll([
+        "run".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert_eq!(run.code(), 0, "{}", run.stderr());
+    assert!(out.join("report.json").is_file());
+    assert!(!run.stderr().contains("panicked"));
+}
+
+#[test]
+fn non_utf8_missing_scene_fails_cleanly() {
+    use std::os::unix::ffi::OsStrExt;
+    let h = Harness::new();
+    let scene = h.root().join(std::ffi::OsStr::from_bytes(b"gone-\xff"));
+    let out = h.path("out");
+    let run = h.atoll([
+        "run".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    check_failure(&run, &out, Path::new("gone-\u{fffd}"));
+}
+
+#[test]
+fn out_folder_under_a_regular_file_fails_cleanly() {
+    let h = Harness::new();
+    let file = h.path("a-file");
+    std::fs::write(&file, b"x").unwrap();
+    let out = file.join("out");
+    let run = h.atoll([
+        "run".as_ref(),
+        base_scene().as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    check_failure(&run, &out, &out);
+    assert_eq!(std::fs::read(&file).unwrap(), b"x");
+}
+
+#[test]
+fn read_only_out_folder_fails_cleanly() {
+    use std::os::unix::fs::PermissionsExt;
+    let h = Harness::new();
+    let out = h.path("locked");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o555)).unwrap();
+    // Root ignores permissions: skip when a probe write succeeds.
+    let probe = out.join("probe");
+    if std::fs::write(&probe, b"").is_ok() {
+        std::fs::remove_file(&probe).unwrap();
+        eprintln!("skipped: running with permission to write a read-only folder (root)");
+        return;
+    }
+    let run = h.atoll([
+        "run".as_ref(),
+        base_scene().as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    let result = std::panic::catch_unwind(|| check_failure(&run, &out, &out));
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o755)).unwrap();
+    result.unwrap();
+}
+
+#[test]
+fn failure_while_committing_products_leaves_no_partial_product() {
+    // A folder where a product must land: every product is written (staged), then the commit
+    // fails before any file is moved into place.
+    let h = Harness::new();
+    let out = h.path("out");
+    let blocker = out.join("report.json");
+    std::fs::create_dir_all(blocker.join("keep")).unwrap();
+    std::fs::write(blocker.join("keep/file"), b"mine").unwrap();
+    let run = h.atoll([
+        "run".as_ref(),
+        base_scene().as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    let stderr = run.stderr();
+    assert_eq!(run.code(), 1, "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("report.json"), "{stderr}");
+    assert_eq!(files_below(&out), vec!["report.json/keep/file".to_string()]);
+    let names: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("report.json")]);
+}
+
+#[test]
+fn measure_with_a_missing_tracking_file_names_it() {
+    let h = Harness::new();
+    let scene = base_scene();
+    let out = h.path("out");
+    let tracking = h.path("no-such-tracking.json");
+    let run = h.atoll([
+        "measure".as_ref(),
+        "--tracking".as_ref(),
+        tracking.as_os_str(),
+        "--reconstruction".as_ref(),
+        scene.join("reconstruction").as_os_str(),
+        "--masks".as_ref(),
+        scene.join("masks").as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    let err = check_failure(&run, &out, &tracking);
+    assert!(err.contains("cannot read"), "{err}");
+}
