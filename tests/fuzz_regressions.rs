@@ -14,8 +14,11 @@ mod common;
 use common::repo_root;
 use std::path::{Path, PathBuf};
 
+/// A fuzz target's entry point.
+type Target = fn(&[u8]);
+
 /// The targets, by folder name.
-const TARGETS: [(&str, fn(&[u8])); 9] = [
+const TARGETS: [(&str, Target); 9] = [
     ("ply", targets::ply),
     ("tracking", targets::tracking),
     ("poses", targets::poses),
@@ -41,7 +44,7 @@ fn inputs(dir: &Path) -> Vec<PathBuf> {
 }
 
 /// Runs every input of `target` and reports each one that panics, by file name.
-fn replay(target: &str, run: fn(&[u8])) {
+fn replay(target: &str, run: Target) {
     let files = inputs(&corpus(target));
     assert!(
         !files.is_empty(),
