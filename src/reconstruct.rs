@@ -182,6 +182,29 @@ pub fn plan_chunks(frames: usize, config: &MergeConfig) -> Result<Vec<ChunkPlan>
     Ok(plan)
 }
 
+/// Pi3's patch size: model input sides are multiples of this many pixels.
+pub const PATCH_PX: usize = 14;
+
+/// The model input size for frames of `width × height` pixels at `model_width` pixels wide
+/// (rounded down to a multiple of 14, at least 14): the height keeps the aspect ratio, rounded
+/// to the nearest multiple of 14 (at least 14). Pi-Long's 1920×1080 at 504 gives 504×280.
+///
+/// ```
+/// use atoll::reconstruct::model_input_size;
+/// assert_eq!(model_input_size(1920, 1080, 504), (504, 280)); // pixels
+/// assert_eq!(model_input_size(224, 112, 56), (56, 28));
+/// ```
+pub fn model_input_size(width: u32, height: u32, model_width: usize) -> (usize, usize) {
+    let w = (model_width / PATCH_PX).max(1) * PATCH_PX;
+    let h = if width == 0 {
+        w as f64
+    } else {
+        w as f64 * f64::from(height) / f64::from(width)
+    };
+    let h = ((h / PATCH_PX as f64).round() as usize).max(1) * PATCH_PX;
+    (w, h)
+}
+
 /// A model's output for one chunk: frame-major pointmaps at the model's input size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChunkPrediction {

@@ -3,6 +3,7 @@
 
 pub mod coastline_geojson;
 pub mod esp;
+pub mod frames;
 pub mod geotiff;
 pub mod ges;
 pub mod html;

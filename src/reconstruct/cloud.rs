@@ -168,7 +168,7 @@ pub fn estimate_intrinsics(
     {
         let world = Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
         let cam = pose.world_to_camera(&world);
-        if !(cam.z > 0.0) || !cam.iter().all(|v| v.is_finite()) {
+        if cam.z.is_nan() || cam.z <= 0.0 || !cam.iter().all(|v| v.is_finite()) {
             continue;
         }
         let w = f64::from(sigmoid(c));
@@ -212,7 +212,7 @@ impl LineFit {
         let mx = self.x / self.w;
         let my = self.y / self.w;
         let var = self.xx / self.w - mx * mx;
-        if !(var > 1e-15) {
+        if var.is_nan() || var <= 1e-15 {
             return None;
         }
         let a = (self.xy / self.w - mx * my) / var;

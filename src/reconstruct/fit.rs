@@ -71,14 +71,14 @@ pub fn weighted_umeyama(
     }
     var_x /= total;
     sigma /= total;
-    if !(var_x > 0.0) || !sigma.iter().all(|v| v.is_finite()) {
+    if var_x.is_nan() || var_x <= 0.0 || !sigma.iter().all(|v| v.is_finite()) {
         return None;
     }
     let svd = sigma.try_svd(true, true, f64::EPSILON, 1000)?;
     let (u, v_t) = (svd.u?, svd.v_t?);
     let d = svd.singular_values;
     // Rank below 2 (collinear or coincident points) leaves the rotation undetermined.
-    if !(d[1] > 1e-12 * d[0].max(f64::MIN_POSITIVE)) {
+    if d[1].is_nan() || d[1] <= 1e-12 * d[0].max(f64::MIN_POSITIVE) {
         return None;
     }
     let mut s = Vector3::new(1.0, 1.0, 1.0);
