@@ -7,7 +7,10 @@ use atoll::align::AlignConfig;
 use atoll::area::{AreaConfig, PaperAreaConfig};
 use atoll::export::{export, ExportConfig};
 use atoll::geodesy::Geodetic;
-use atoll::io::report::{write_report, CoastlineReport, GeodesicReport, InputInfo, Inputs, Report};
+use atoll::io::report::{
+    read_inference, write_report, CoastlineReport, GeodesicReport, InferenceRecord,
+    InferenceReport, InputInfo, Inputs, Report, INFERENCE_FILE,
+};
 use atoll::io::{ges, masks, output::StagedOutput, pilong};
 use atoll::measure::{measure, MeasureConfig, ProjectWith, TrackedCamera};
 use atoll::vote::{VoteConfig, VoteRule, ZBufferCell};
@@ -346,6 +349,7 @@ pub fn measure_to(
         masks: input_info(paths.masks, &mask_paths),
     };
     let mut report = Report::new(&m, &config.vote, inputs, paths.name.clone(), read_s, 0.0);
+    report.inference = inference_report(paths.reconstruction, paths.masks);
     if let Some(export_config) = export_config {
         let t = Instant::now();
         let gis = export(&m, export_config).context("georeferencing the island")?;
@@ -385,6 +389,27 @@ pub fn measure_to(
         paths.out.display()
     ));
     Ok(())
+}
+
+/// The inference records that `atoll reconstruct` and `atoll segment` left in the input
+/// folders, if any (an unreadable record is skipped with a warning: it is informative only).
+fn inference_report(reconstruction: &Path, masks: &Path) -> Option<InferenceReport> {
+    let read = |dir: &Path| -> Option<InferenceRecord> {
+        let path = dir.join(INFERENCE_FILE);
+        let file = std::fs::File::open(&path).ok()?;
+        match read_inference(std::io::BufReader::new(file)) {
+            Ok(r) => Some(r),
+            Err(e) => {
+                log::warn!("{}: ignored, not an inference record: {e}", path.display());
+                None
+            }
+        }
+    };
+    let report = InferenceReport {
+        reconstruct: read(reconstruction),
+        segment: read(masks),
+    };
+    (report.reconstruct.is_some() || report.segment.is_some()).then_some(report)
 }
 
 fn reconstruction_files(dir: &Path) -> Vec<PathBuf> {

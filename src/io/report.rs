@@ -6,7 +6,7 @@
 
 use crate::measure::{Measurement, StageTimings};
 use crate::vote::{VoteConfig, VoteRule, ZBufferCell};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
 
 /// The version of atoll that wrote a report.
@@ -269,6 +269,8 @@ pub struct Report {
     pub geodesic: Option<GeodesicReport>,
     /// The GIS products, when made.
     pub products: Option<ProductsReport>,
+    /// Model inference times, when `atoll reconstruct` or `atoll segment` made the inputs.
+    pub inference: Option<InferenceReport>,
 }
 
 impl Report {
@@ -379,8 +381,90 @@ impl Report {
             coastline: None,
             geodesic: None,
             products: None,
+            inference: None,
         }
     }
+}
+
+/// File name of an inference record, written by `atoll reconstruct` into its output folder and
+/// by `atoll segment` into its mask folder; `atoll measure` copies them into the report.
+pub const INFERENCE_FILE: &str = "inference.json";
+
+/// How one chunk was merged by `atoll reconstruct`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChunkRecord {
+    /// First and one-past-last frame of the chunk.
+    pub frames: [usize; 2],
+    /// Scale of the chunk's frame → merged frame similarity (1 for the first chunk).
+    pub scale: f64,
+    /// Overlapping points used for the fit (0 for the first chunk).
+    pub correspondences: usize,
+    /// Weighted fraction of them within the Huber threshold.
+    pub inlier_fraction: Option<f64>,
+    /// Median residual of the fit, merged-frame units.
+    pub median_residual: Option<f64>,
+    /// Huber threshold, merged-frame units.
+    pub huber_threshold: Option<f64>,
+}
+
+/// One inference stage: which model ran where, and how long per frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InferenceRecord {
+    /// `reconstruct` or `segment`.
+    pub stage: String,
+    /// The model file as given.
+    pub model: String,
+    /// `cpu` or `cuda`.
+    pub device: String,
+    /// ONNX Runtime version.
+    pub onnxruntime: String,
+    /// Frames processed.
+    pub frames: u64,
+    /// Model runs (chunks or images).
+    pub runs: u64,
+    /// Model input width, pixels.
+    pub input_width: u32,
+    /// Model input height, pixels.
+    pub input_height: u32,
+    /// Time inside the model's runs, milliseconds (reading and writing files excluded).
+    pub total_ms: f64,
+    /// `total_ms / frames`.
+    pub per_frame_ms: f64,
+    /// Chunk merging, for `reconstruct`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chunks: Option<Vec<ChunkRecord>>,
+}
+
+/// The inference stages that made a measurement's inputs.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct InferenceReport {
+    /// The reconstruction stage, when the reconstruction folder holds a record.
+    pub reconstruct: Option<InferenceRecord>,
+    /// The segmentation stage, when the mask folder holds a record.
+    pub segment: Option<InferenceRecord>,
+}
+
+/// Writes an inference record as pretty JSON.
+///
+/// ```
+/// use atoll::io::report::{read_inference, write_inference, InferenceRecord};
+/// let r = InferenceRecord {
+///     stage: "segment".into(), model: "m.onnx".into(), device: "cpu".into(),
+///     onnxruntime: "1.22.1".into(), frames: 2, runs: 2, input_width: 56, input_height: 28,
+///     total_ms: 3.0, per_frame_ms: 1.5, chunks: None,
+/// };
+/// let mut out = Vec::new();
+/// write_inference(&mut out, &r).unwrap();
+/// assert_eq!(read_inference(&out[..]).unwrap(), r); // milliseconds round-trip
+/// ```
+pub fn write_inference<W: Write>(mut w: W, record: &InferenceRecord) -> io::Result<()> {
+    serde_json::to_writer_pretty(&mut w, record)?;
+    w.write_all(b"\n")
+}
+
+/// Reads an inference record.
+pub fn read_inference<R: std::io::Read>(r: R) -> Result<InferenceRecord, serde_json::Error> {
+    serde_json::from_reader(r)
 }
 
 /// Writes a report as pretty JSON.
