@@ -128,3 +128,36 @@ fn shapefile_with_prj_and_hole() {
         .to_string();
     assert!(e.contains("x.gpkg") && e.contains("GeoPackage"), "{e}");
 }
+
+#[test]
+fn shapefile_counts_beyond_the_record_are_refused_before_reading() {
+    // A polygon record claiming 2^30 parts (the `shapefile` crate would reserve 4 GiB for
+    // them; found by the `shapefile` fuzz target), and a header longer than the file.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("lying.shp");
+    let mut shp = vec![0u8; 100];
+    shp[0..4].copy_from_slice(&9994i32.to_be_bytes());
+    shp[28..32].copy_from_slice(&1000i32.to_le_bytes());
+    shp[32..36].copy_from_slice(&5i32.to_le_bytes());
+    let mut content = 5i32.to_le_bytes().to_vec();
+    content.extend_from_slice(&[0u8; 32]);
+    content.extend_from_slice(&(1i32 << 30).to_le_bytes());
+    content.extend_from_slice(&4i32.to_le_bytes());
+    shp.extend_from_slice(&1i32.to_be_bytes());
+    shp.extend_from_slice(&(content.len() as i32 / 2).to_be_bytes());
+    shp.extend_from_slice(&content);
+    let words = shp.len() as i32 / 2;
+    shp[24..28].copy_from_slice(&words.to_be_bytes());
+    std::fs::write(&path, &shp).unwrap();
+    let e = read_reference_file(&path, &ReferenceOptions::default()).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("lying.shp: not a valid Shapefile: record 1"),
+        "{msg}"
+    );
+    assert!(msg.contains("1073741824 parts and 4 points need"), "{msg}");
+    shp[24..28].copy_from_slice(&(words + 1).to_be_bytes());
+    std::fs::write(&path, &shp).unwrap();
+    let e = read_reference_file(&path, &ReferenceOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("states a length of"), "{e}");
+}
