@@ -145,7 +145,7 @@ fn check_record<R: Read + Seek>(
         )));
     }
     let mut body = [0u8; 44];
-    let n = usize::try_from(content).map_or(44, |c| c.min(44));
+    let mut n = usize::try_from(content).map_or(44, |c| c.min(44));
     r.read_exact(&mut body[..n])?;
     let int = |o: usize| i32::from_le_bytes([body[o], body[o + 1], body[o + 2], body[o + 3]]);
     let shape_type = int(0);
@@ -174,6 +174,23 @@ fn check_record<R: Read + Seek>(
                 "{parts} parts and {points} points need {needed} bytes, the record has {content}"
             )));
         }
+        // Each part starts at a point index, in order, within the points (the crate sizes each
+        // part's buffer from the difference).
+        let mut previous = 0u64;
+        for part in 0..parts {
+            let mut b = [0u8; 4];
+            r.read_exact(&mut b)?;
+            let start = u64::try_from(i32::from_le_bytes(b)).unwrap_or(u64::MAX);
+            if start < previous || start > points || (part == 0 && start != 0) {
+                return Err(bad(format!(
+                    "part {part} starts at point {} (parts must start in order within the {points} \
+                     points, the first at 0)",
+                    i32::from_le_bytes(b)
+                )));
+            }
+            previous = start;
+        }
+        n += 4 * usize::try_from(parts).unwrap_or(0);
     }
     let skip = i64::try_from(content).unwrap_or(i64::MAX) - n as i64;
     r.seek_relative(skip)?;
