@@ -17,7 +17,10 @@ use crate::camera::{Camera, Intrinsics, Pose};
 use crate::cloud::PointCloud;
 use crate::geodesy::{Geodetic, LocalFrame};
 use crate::mask::Mask;
-use crate::vote::{FrameStats, VoteConfig, VoteCounts, VoteError, VoteRule};
+use crate::vote::{
+    vote_frames, FrameStats, FramesError, FramesVote, FramesVoteConfig, VoteConfig, VoteCounts,
+    VoteError, VoteRule,
+};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -49,8 +52,11 @@ pub struct MeasureConfig {
     /// Which cameras project the cloud into the masks.
     pub project_with: ProjectWith,
     /// Also vote with the paper's own settings (per-pixel z-buffer, fixed tolerance, votes ≥ 3)
-    /// for `area_paper_m2`. Costs a second projection of the cloud per frame. Default true.
+    /// for `area_paper_m2`. Shares the projection of the main pass, but costs a second
+    /// z-buffer and visibility test per point and frame. Default true.
     pub paper_pass: bool,
+    /// How many frames are voted at once, within what scratch memory.
+    pub frames: FramesVoteConfig,
 }
 
 impl Default for MeasureConfig {
@@ -63,6 +69,7 @@ impl Default for MeasureConfig {
             origin: None,
             project_with: ProjectWith::default(),
             paper_pass: true,
+            frames: FramesVoteConfig::default(),
         }
     }
 }
@@ -111,6 +118,18 @@ impl MaskSource for Vec<Mask> {
             .ok_or_else(|| format!("no mask for frame {index}").into())
     }
 }
+
+/// A mask that could not be had from the [`MaskSource`].
+#[derive(Debug)]
+struct MaskLoadError(Box<dyn std::error::Error + Send + Sync>);
+
+impl std::fmt::Display for MaskLoadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for MaskLoadError {}
 
 /// What can go wrong while measuring.
 #[derive(Debug, thiserror::Error)]
@@ -200,7 +219,8 @@ pub struct Measurement {
     pub timings: StageTimings,
 }
 
-/// Progress callback: (stage name, steps done, steps in all).
+/// Progress callback: (stage name, steps done, steps in all). The stages, in order, are
+/// `align` (one step), `voting` (one step per frame) and `area` (one step).
 pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
 
 /// Measures the island.
@@ -230,6 +250,7 @@ pub fn measure(
     let frame = LocalFrame::new(origin);
 
     let t0 = Instant::now();
+    progress("align", 0, 1);
     let real_cameras: Vec<Camera> = tracked
         .iter()
         .map(|t| Camera {
@@ -256,35 +277,50 @@ pub fn measure(
     let align_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let mut counts = VoteCounts::new(aligned_cloud.len());
-    let mut paper_counts = config
-        .paper_pass
-        .then(|| VoteCounts::new(aligned_cloud.len()));
-    let paper_vote = config.paper_vote();
-    let mut frame_stats = Vec::with_capacity(tracked.len());
+    let mut configs = vec![config.vote];
+    if config.paper_pass {
+        configs.push(config.paper_vote());
+    }
     let total = tracked.len() as u64;
-    for (i, real) in real_cameras.iter().enumerate() {
-        let mask = masks
-            .mask(i)
-            .map_err(|source| MeasureError::Mask { frame: i, source })?;
+    progress("voting", 0, total);
+    let load = |i: usize| -> Result<(Camera, Mask), MaskLoadError> {
+        let mask = masks.mask(i).map_err(MaskLoadError)?;
         let pose = match config.project_with {
             ProjectWith::Reconstruction => aligned_poses[i],
-            ProjectWith::Tracking => real.pose,
+            ProjectWith::Tracking => real_cameras[i].pose,
         };
         let camera = Camera {
-            intrinsics: real.intrinsics.scaled_to(mask.width(), mask.height()),
+            intrinsics: real_cameras[i]
+                .intrinsics
+                .scaled_to(mask.width(), mask.height()),
             pose,
         };
-        let stats = counts
-            .add_frame(&aligned_cloud.positions, &camera, &mask, &config.vote)
-            .map_err(|source| MeasureError::Vote { frame: i, source })?;
-        frame_stats.push(stats);
-        if let Some(pc) = paper_counts.as_mut() {
-            pc.add_frame(&aligned_cloud.positions, &camera, &mask, &paper_vote)
-                .map_err(|source| MeasureError::Vote { frame: i, source })?;
-        }
-        progress("voting", i as u64 + 1, total);
-    }
+        Ok((camera, mask))
+    };
+    let voted = vote_frames(
+        &aligned_cloud.positions,
+        tracked.len(),
+        &configs,
+        &config.frames,
+        load,
+        &|done| progress("voting", done as u64, total),
+    )
+    .map_err(|e| match e {
+        FramesError::Load { frame, source } => MeasureError::Mask {
+            frame,
+            source: source.0,
+        },
+        FramesError::Vote { frame, source } => MeasureError::Vote { frame, source },
+    })?;
+    let mut voted = voted.into_iter();
+    let (Some(main), paper_voted) = (voted.next(), voted.next()) else {
+        unreachable!("vote_frames returns one result per configuration")
+    };
+    let FramesVote {
+        counts,
+        frame_stats,
+    } = main;
+    let paper_counts = paper_voted.map(|p| p.counts);
     let island = counts.classify(&config.vote.rule);
     let island_paper = paper_counts
         .as_ref()
@@ -293,6 +329,7 @@ pub fn measure(
     let vote_s = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
+    progress("area", 0, 1);
     let xy = |flags: &[bool]| -> Vec<[f64; 2]> {
         aligned_cloud
             .positions

@@ -16,18 +16,28 @@
 //! island flags. The paper's step 4 is `ZBufferCell::Fixed(1)`, `slope_tolerance = 0`,
 //! `VoteRule::paper()`.
 //!
-//! The hot loop runs in `f64` with the same operations as [`Camera::project`]; both passes are
-//! parallel over chunks of points (rayon), pass 1 lowering cell minima with atomic `fetch_min` on
-//! the bit patterns of positive `f32` depths (rounded up, so at most one `f32` ulp lenient).
+//! The projection runs in `f64` with the same operations as [`Camera::project`]. Pass 1 projects
+//! every point once, caches its pixel and depth and lowers the cell minima, kept as the bit
+//! patterns of positive `f32` depths rounded up; pass 2 compares each cached depth, rounded up
+//! the same way, with its cell's minimum (so a point and its cell's nearest point are compared
+//! at the same precision; the test is within one `f32` ulp, 0.25 mm at 3 km, of the `f64` one).
+//! [`VoteCounts::add_frame`] votes one frame on one thread; [`vote_frames`] votes whole orbits,
+//! frames in parallel, several configurations from one projection.
 
+mod frames;
+#[cfg(test)]
+mod frames_tests;
+mod order;
 #[cfg(test)]
 mod tests;
 mod zbuffer;
 
-use crate::camera::Camera;
+pub use frames::{vote_frames, FramesError, FramesVote, FramesVoteConfig, MAX_FRAMES, MAX_SIDE_PX};
+
+use crate::camera::{Camera, Intrinsics};
 use crate::mask::Mask;
 use rayon::prelude::*;
-use zbuffer::{Projector, ZBuffer, CHUNK, MAX_CELL_PX};
+use zbuffer::{Projector, MAX_CELL_PX};
 
 /// Side of the z-buffer's cells.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -266,7 +276,7 @@ pub struct VoteCounts {
     pub votes: Vec<u16>,
     /// Frames in which the point was visible.
     pub visible: Vec<u16>,
-    scratch: ZBuffer,
+    scratch: frames::FrameScratch,
 }
 
 impl PartialEq for VoteCounts {
@@ -287,7 +297,7 @@ impl VoteCounts {
         VoteCounts {
             votes: vec![0; n_points],
             visible: vec![0; n_points],
-            scratch: ZBuffer::default(),
+            scratch: frames::FrameScratch::default(),
         }
     }
 
@@ -308,8 +318,18 @@ impl VoteCounts {
         Ok(VoteCounts {
             votes,
             visible,
-            scratch: ZBuffer::default(),
+            scratch: frames::FrameScratch::default(),
         })
+    }
+
+    /// Counts of equal length (checked by the caller).
+    fn from_parts(votes: Vec<u16>, visible: Vec<u16>) -> VoteCounts {
+        debug_assert_eq!(votes.len(), visible.len());
+        VoteCounts {
+            votes,
+            visible,
+            scratch: frames::FrameScratch::default(),
+        }
     }
 
     /// Number of points.
@@ -352,83 +372,34 @@ impl VoteCounts {
         cfg: &VoteConfig,
     ) -> Result<FrameStats, VoteError> {
         cfg.validate()?;
-        let k = &camera.intrinsics;
-        if (k.width, k.height) != (mask.width(), mask.height()) {
-            return Err(VoteError::SizeMismatch {
-                camera_width: k.width,
-                camera_height: k.height,
-                mask_width: mask.width(),
-                mask_height: mask.height(),
-            });
-        }
         if points.len() != self.votes.len() {
             return Err(VoteError::CountMismatch {
                 counts: self.votes.len(),
                 points: points.len(),
             });
         }
-        let proj = Projector::new(camera, cfg.min_depth_m);
-        let side = match cfg.zbuffer {
-            ZBufferCell::Fixed(side) => side.clamp(1, k.width.max(k.height).max(1)),
-            ZBufferCell::Auto { points_per_cell } => {
-                auto_cell_px(&proj, points, k.width, k.height, points_per_cell)
-            }
-        };
         let VoteCounts {
             votes,
             visible,
             scratch,
         } = self;
-        scratch.reset(k.width, k.height, side);
-        let zbuf = &*scratch;
-        points
-            .par_chunks(CHUNK)
-            .for_each(|chunk| zbuf.splat(&proj, chunk));
-
-        // Visible when z ≤ zmin·(1 + slope·s/f) + tolerance.
-        let focal = k.fx.abs().min(k.fy.abs());
-        let growth = if focal > 0.0 {
-            1.0 + cfg.slope_tolerance * f64::from(side) / focal
-        } else {
-            1.0
-        };
-        let tolerance = cfg.depth_tolerance_m;
-        let bits = mask.bits();
-        let width = k.width as usize;
-        let stats = points
-            .par_chunks(CHUNK)
-            .zip(votes.par_chunks_mut(CHUNK))
-            .zip(visible.par_chunks_mut(CHUNK))
-            .map(|((pts, vo), vi)| {
-                let mut s = FrameStats::default();
-                for ((p, vote), seen) in pts.iter().zip(vo.iter_mut()).zip(vi.iter_mut()) {
-                    let Some((u, v, z)) = proj.project(p) else {
-                        continue;
-                    };
-                    s.points_in_frame += 1;
-                    // z is a number here (it passed the depth test) and zmin is never NaN.
-                    if z > zbuf.zmin(u, v) * growth + tolerance {
-                        continue;
-                    }
-                    s.points_visible += 1;
-                    *seen = seen.saturating_add(1);
-                    // In range: u < width, v < height and the mask is width × height.
-                    if bits
-                        .get(v as usize * width + u as usize)
-                        .copied()
-                        .unwrap_or(false)
-                    {
-                        s.points_voted += 1;
-                        *vote = vote.saturating_add(1);
-                    }
-                }
-                s
-            })
-            .reduce(FrameStats::default, |a, b| a + b);
-        Ok(FrameStats {
-            zbuffer_cell_px: side,
-            ..stats
-        })
+        let mut packed = std::mem::take(&mut scratch.packed);
+        packed.clear();
+        packed.resize(points.len(), 0);
+        let stats = frames::vote_frame(
+            points,
+            camera,
+            mask,
+            std::slice::from_ref(cfg),
+            &mut [packed.as_mut_slice()],
+            scratch,
+        );
+        if stats.is_ok() {
+            frames::add_packed(votes, visible, &packed);
+        }
+        scratch.packed = packed;
+        let stats = stats?;
+        Ok(stats.first().copied().unwrap_or_default())
     }
 
     /// Island flags under `rule`, one per point.
@@ -448,6 +419,33 @@ impl VoteCounts {
     }
 }
 
+/// The z-buffer cell side of one frame under `cfg`, pixels.
+fn cell_side_px(
+    cfg: &VoteConfig,
+    proj: &Projector,
+    points: &[[f32; 3]],
+    width: u32,
+    height: u32,
+) -> u32 {
+    match cfg.zbuffer {
+        ZBufferCell::Fixed(side) => side.clamp(1, width.max(height).max(1)),
+        ZBufferCell::Auto { points_per_cell } => {
+            auto_cell_px(proj, points, width, height, points_per_cell)
+        }
+    }
+}
+
+/// The factor on a cell's nearest depth in the visibility test
+/// `z ≤ zmin·(1 + slope·s/f) + tolerance`.
+fn visibility_growth(cfg: &VoteConfig, k: &Intrinsics, side: u32) -> f64 {
+    let focal = k.fx.abs().min(k.fy.abs());
+    if focal > 0.0 {
+        1.0 + cfg.slope_tolerance * f64::from(side) / focal
+    } else {
+        1.0
+    }
+}
+
 /// The Auto cell side for one frame: `ceil(sqrt(points_per_cell / ρ))` clamped to `[1, 64]`,
 /// with `ρ` the in-frame points per pixel estimated from a systematic sample.
 fn auto_cell_px(
@@ -460,10 +458,11 @@ fn auto_cell_px(
     const SAMPLE: usize = 1 << 16;
     let stride = points.len().div_ceil(SAMPLE).max(1);
     let (sampled, hits) = points
-        .par_iter()
+        .iter()
         .step_by(stride)
-        .map(|p| (1usize, usize::from(proj.project(p).is_some())))
-        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        .fold((0usize, 0usize), |(s, h), p| {
+            (s + 1, h + usize::from(proj.project(p).is_some()))
+        });
     let pixels = f64::from(width) * f64::from(height);
     if hits == 0 || sampled == 0 || pixels == 0.0 {
         return MAX_CELL_PX;

@@ -19,7 +19,7 @@ fn look_at(centre: Vector3<f64>, target: Vector3<f64>, intrinsics: Intrinsics) -
 }
 
 /// Ground with relief over 120 m × 120 m plus points scattered in the air above it.
-fn random_cloud(rng: &mut ChaCha8Rng, n: usize) -> Vec<[f32; 3]> {
+pub(super) fn random_cloud(rng: &mut ChaCha8Rng, n: usize) -> Vec<[f32; 3]> {
     (0..n)
         .map(|_| {
             let x: f64 = rng.gen_range(-60.0..60.0);
@@ -34,7 +34,7 @@ fn random_cloud(rng: &mut ChaCha8Rng, n: usize) -> Vec<[f32; 3]> {
         .collect()
 }
 
-fn random_camera(rng: &mut ChaCha8Rng, width: u32, height: u32) -> Camera {
+pub(super) fn random_camera(rng: &mut ChaCha8Rng, width: u32, height: u32) -> Camera {
     let k = Intrinsics::from_vertical_fov(rng.gen_range(35.0..75.0), width, height);
     let az: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
     let el: f64 = rng.gen_range(15f64..70.0).to_radians();
@@ -49,7 +49,7 @@ fn random_camera(rng: &mut ChaCha8Rng, width: u32, height: u32) -> Camera {
     look_at(centre, target, k)
 }
 
-fn random_mask(rng: &mut ChaCha8Rng, width: u32, height: u32) -> Mask {
+pub(super) fn random_mask(rng: &mut ChaCha8Rng, width: u32, height: u32) -> Mask {
     let bits = (0..width * height).map(|_| rng.gen_bool(0.5)).collect();
     Mask::new(width, height, bits).unwrap()
 }

@@ -1,16 +1,12 @@
-//! The per-frame hot path: projection, the cell z-buffer (pass 1) and visibility tests (pass 2).
+//! The per-point primitives of the hot path: projection and the cell z-buffer.
 
 use crate::camera::Camera;
-use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// Largest z-buffer cell side, pixels.
 pub(crate) const MAX_CELL_PX: u32 = 64;
 
 /// Bit pattern of an empty cell: `f32` +∞, above every positive finite depth.
 const EMPTY: u32 = 0x7f80_0000;
-
-/// Points per rayon task.
-pub(crate) const CHUNK: usize = 1 << 14;
 
 /// A camera reduced to the numbers the hot loop needs, in `f64`.
 ///
@@ -80,29 +76,52 @@ impl Projector {
         }
         Some((u as u32, v as u32, z))
     }
-}
 
-/// Reusable per-frame scratch: the z-buffer and the pixel → cell tables.
-#[derive(Default)]
-pub(crate) struct ZBuffer {
-    /// Minimum depth per cell as the bit pattern of a positive `f32` (positive floats order like
-    /// their bit patterns), each depth rounded up to the next `f32` (so the cell's nearest point
-    /// always passes its own test; the threshold is at most one `f32` ulp lenient, 0.25 mm at
-    /// 3 km); [`EMPTY`] (+∞) when the cell is empty. Half the memory of `f64` depths, which
-    /// matters for the random access of a per-pixel buffer at 1920×1080.
-    cells: Vec<AtomicU32>,
-    /// Cell column of each pixel column.
-    col_of_u: Vec<u32>,
-    /// Cell row × cells per row, for each pixel row.
-    row_base_of_v: Vec<u32>,
-}
-
-impl std::fmt::Debug for ZBuffer {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ZBuffer")
-            .field("cells", &self.cells.len())
-            .finish()
+    /// [`Projector::project`] of a block of points without branches, so that the compiler can
+    /// vectorise it: writes each point's packed pixel `u | v << 16` and depth bits (rounded up,
+    /// [`depth_bits_up`]) into `out`, or `[outside, 0]` when it is not in frame. Same arithmetic
+    /// and same results as `project` (a NaN fails every comparison, as there).
+    #[inline(always)]
+    pub(crate) fn project_block(&self, points: &[[f32; 3]], out: &mut [[u32; 2]], outside: u32) {
+        let a = &self.axes;
+        for (p, o) in points.iter().zip(out.iter_mut()) {
+            let d0 = f64::from(p[0]) - self.centre[0];
+            let d1 = f64::from(p[1]) - self.centre[1];
+            let d2 = f64::from(p[2]) - self.centre[2];
+            let z = a[2][0] * d0 + a[2][1] * d1 + a[2][2] * d2;
+            let x = a[0][0] * d0 + a[0][1] * d1 + a[0][2] * d2;
+            let y = a[1][0] * d0 + a[1][1] * d1 + a[1][2] * d2;
+            let u = self.fx * x / z + self.cx;
+            let v = self.fy * y / z + self.cy;
+            let inside = (z > self.min_depth_m)
+                & (u >= 0.0)
+                & (u < self.width)
+                & (v >= 0.0)
+                & (v < self.height);
+            // In range when inside (0 ≤ u < width < 2¹⁶); the cast saturates otherwise.
+            let packed = (u as u32) | ((v as u32) << 16);
+            let bits = depth_bits_up(z);
+            *o = if inside { [packed, bits] } else { [outside, 0] };
+        }
     }
+}
+
+/// The z-buffer of one frame: the nearest depth per square cell of `side` pixels, owned by one
+/// worker (plain loads and stores).
+///
+/// Depths are stored as the bit patterns of positive `f32` (positive floats order like their
+/// bit patterns), each rounded up to the next `f32` by [`depth_bits_up`], so the cell's nearest
+/// point always passes its own test; [`EMPTY`] (+∞) marks an empty cell. Half the memory of
+/// `f64` depths, which matters for the random access of a per-pixel buffer at 1920×1080.
+///
+/// The cell of pixel (u, v) is `(v / side)·cols + u / side`; the divisions are a multiply and a
+/// shift by `ceil(2³² / side)`, exact for `u, v, side < 2¹⁶` (the error term `n·e / 2³²` stays
+/// below `1 / side`), which saves two table loads and their bounds checks per access.
+#[derive(Debug, Default)]
+pub(crate) struct ZBuffer {
+    cells: Vec<u32>,
+    cols: usize,
+    magic: u64,
 }
 
 impl Clone for ZBuffer {
@@ -113,68 +132,48 @@ impl Clone for ZBuffer {
 }
 
 impl ZBuffer {
-    /// Lays out cells of `side` pixels over a `width` × `height` image and empties them.
+    /// Lays out cells of `side` pixels (at least 1) over a `width` × `height` image (sides below
+    /// 2¹⁶) and empties them.
     pub(crate) fn reset(&mut self, width: u32, height: u32, side: u32) {
         let side = side.max(1);
-        let cols = width.div_ceil(side);
-        let rows = height.div_ceil(side);
-        let n = cols as usize * rows as usize;
-        self.col_of_u.clear();
-        self.col_of_u.extend((0..width).map(|u| u / side));
-        self.row_base_of_v.clear();
-        self.row_base_of_v
-            .extend((0..height).map(|v| (v / side) * cols));
-        if self.cells.len() < n {
-            self.cells.resize_with(n, || AtomicU32::new(EMPTY));
-        }
-        self.cells.truncate(n);
-        use rayon::prelude::*;
-        self.cells
-            .par_iter_mut()
-            .with_min_len(1 << 16)
-            .for_each(|c| *c.get_mut() = EMPTY);
+        self.cols = width.div_ceil(side) as usize;
+        let n = self.cols * height.div_ceil(side) as usize;
+        self.magic = (1u64 << 32).div_ceil(u64::from(side));
+        self.cells.clear();
+        self.cells.resize(n, EMPTY);
     }
 
-    /// The cell of an in-image pixel.
+    /// Index of the cell holding pixel (u, v).
     #[inline(always)]
-    fn cell(&self, u: u32, v: u32) -> Option<&AtomicU32> {
-        let col = *self.col_of_u.get(u as usize)?;
-        let base = *self.row_base_of_v.get(v as usize)?;
-        self.cells.get((base + col) as usize)
+    fn index(&self, u: u32, v: u32) -> usize {
+        let col = (u64::from(u) * self.magic) >> 32;
+        let row = (u64::from(v) * self.magic) >> 32;
+        row as usize * self.cols + col as usize
     }
 
-    /// Pass 1 for one chunk: lower each cell's minimum depth.
-    #[inline]
-    pub(crate) fn splat(&self, proj: &Projector, points: &[[f32; 3]]) {
-        for p in points {
-            if let Some((u, v, z)) = proj.project(p) {
-                if let Some(cell) = self.cell(u, v) {
-                    let bits = depth_bits_up(z);
-                    if bits < cell.load(Relaxed) {
-                        cell.fetch_min(bits, Relaxed);
-                    }
-                }
-            }
+    /// Lowers the minimum of the cell holding the in-image pixel (u, v) to `bits` (a depth from
+    /// [`depth_bits_up`]).
+    #[inline(always)]
+    pub(crate) fn lower(&mut self, u: u32, v: u32, bits: u32) {
+        let i = self.index(u, v);
+        if let Some(cell) = self.cells.get_mut(i) {
+            *cell = (*cell).min(bits);
         }
     }
 
     /// Minimum depth of the cell holding pixel (u, v), metres (infinite when empty).
     #[inline(always)]
     pub(crate) fn zmin(&self, u: u32, v: u32) -> f64 {
-        self.cell(u, v).map_or(f64::INFINITY, |c| {
-            f64::from(f32::from_bits(c.load(Relaxed)))
-        })
+        self.cells
+            .get(self.index(u, v))
+            .map_or(f64::INFINITY, |&c| f64::from(f32::from_bits(c)))
     }
 }
 
 /// Bit pattern of the smallest `f32` ≥ the positive depth `z` (+∞ beyond `f32::MAX`).
 #[inline(always)]
-fn depth_bits_up(z: f64) -> u32 {
+pub(crate) fn depth_bits_up(z: f64) -> u32 {
     let d = z as f32;
-    let bits = d.to_bits();
-    if f64::from(d) < z {
-        bits + 1
-    } else {
-        bits
-    }
+    // Branch-free; no overflow: only a NaN has the bit pattern u32::MAX, and NaN < z is false.
+    d.to_bits() + u32::from(f64::from(d) < z)
 }

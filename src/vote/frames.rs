@@ -1,0 +1,572 @@
+//! Voting over a whole orbit: frames in parallel, and several configurations fed by one
+//! projection of the cloud.
+//!
+//! [`VoteCounts::add_frame`](super::VoteCounts::add_frame) parallelises one frame over chunks of
+//! points; its z-buffer is shared, so pass 1 lowers cell minima with atomic read-modify-writes,
+//! and a second configuration (the paper's pass) projects the whole cloud again. Here each
+//! worker takes whole frames instead: it owns its z-buffers and counters, so pass 1 is plain
+//! loads and stores, the projection of pass 1 is cached (packed pixel and depth, 8 bytes a
+//! point) for pass 2, every configuration shares it, and each worker decodes its own masks
+//! while the others vote. The workers' counters are summed at the end (saturating addition is
+//! associative for non-negative counts, so the result does not depend on which worker took which
+//! frame). Measured on 10 M points and 150 full-HD frames: see docs/performance.md.
+
+use super::order::spatial_order;
+use super::zbuffer::{Projector, ZBuffer};
+use super::{cell_side_px, visibility_growth, FrameStats, VoteConfig, VoteCounts, VoteError};
+use crate::camera::Camera;
+use crate::mask::Mask;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Cache entry of a point outside the frame (no valid pixel packs to it: columns are < 65 535).
+const OUTSIDE: u32 = u32::MAX;
+
+/// Largest image side the packed cache can hold, pixels.
+pub const MAX_SIDE_PX: u32 = 65_534;
+
+/// Most frames [`vote_frames`] takes: the counts are 16-bit.
+pub const MAX_FRAMES: usize = u16::MAX as usize;
+
+/// Tuning of [`vote_frames`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FramesVoteConfig {
+    /// Workers (frames voted at once); `None` takes rayon's thread count. Always capped by the
+    /// number of frames and by `scratch_budget_bytes`.
+    pub workers: Option<usize>,
+    /// Memory all workers' scratch may take together, bytes (default 1 GiB). A worker needs
+    /// 8 bytes a point for its projection cache and 4 bytes a point per configuration for its
+    /// counters; at least one worker always runs.
+    pub scratch_budget_bytes: usize,
+    /// Vote the points in a spatial (Z-order) order, for cache locality (default true). The
+    /// counts come back in the cloud's order either way; off, the order is the cloud's.
+    pub spatial_order: bool,
+}
+
+/// Clouds smaller than this are voted in their own order: sorting would cost more than it saves.
+const SORT_MIN_POINTS: usize = 1 << 16;
+
+impl Default for FramesVoteConfig {
+    fn default() -> FramesVoteConfig {
+        FramesVoteConfig {
+            workers: None,
+            scratch_budget_bytes: 1 << 30,
+            spatial_order: true,
+        }
+    }
+}
+
+impl FramesVoteConfig {
+    /// Workers to run for `points` points, `frames` frames and `configs` configurations.
+    ///
+    /// ```
+    /// use atoll::vote::FramesVoteConfig;
+    /// let cfg = FramesVoteConfig { workers: Some(8), ..FramesVoteConfig::default() };
+    /// // 10 M points, 2 configurations: 160 MB a worker, so 6 fit in 1 GiB.
+    /// assert_eq!(cfg.workers_for(10_000_000, 150, 2), 6);
+    /// assert_eq!(cfg.workers_for(10_000_000, 3, 2), 3); // never more workers than frames
+    /// ```
+    pub fn workers_for(&self, points: usize, frames: usize, configs: usize) -> usize {
+        let wanted = self.workers.unwrap_or_else(rayon::current_num_threads);
+        let per_worker = points.saturating_mul(8 + 4 * configs).max(1);
+        let affordable = self.scratch_budget_bytes / per_worker;
+        wanted.min(frames).min(affordable).max(1)
+    }
+}
+
+/// Why [`vote_frames`] stopped: the lowest-numbered frame that failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FramesError<E: std::error::Error + 'static> {
+    /// The frame's camera or mask could not be had.
+    #[error("frame {frame}")]
+    Load {
+        /// Frame index.
+        frame: usize,
+        /// Why.
+        #[source]
+        source: E,
+    },
+    /// The frame could not be voted.
+    #[error("voting on frame {frame}")]
+    Vote {
+        /// Frame index.
+        frame: usize,
+        /// Why.
+        #[source]
+        source: VoteError,
+    },
+}
+
+impl<E: std::error::Error + 'static> FramesError<E> {
+    fn frame(&self) -> usize {
+        match self {
+            FramesError::Load { frame, .. } | FramesError::Vote { frame, .. } => *frame,
+        }
+    }
+}
+
+/// Counts and per-frame statistics of one configuration over all frames.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FramesVote {
+    /// Votes and visibility per point.
+    pub counts: VoteCounts,
+    /// Statistics of each frame, in frame order.
+    pub frame_stats: Vec<FrameStats>,
+}
+
+/// Votes `points` (local ENU metres) in `frames` frames under each of `configs`, the same as
+/// adding the frames one by one with [`VoteCounts::add_frame`] for each configuration. The
+/// configurations must share `min_depth_m` (they share one projection).
+///
+/// `load(i)` gives frame `i`'s camera (same ENU frame, intrinsics at the mask's size) and
+/// mask; it is called once per frame, from several threads. `progress(done)` is called after
+/// each frame with the number of frames done. The first error, by frame index, stops the work.
+///
+/// ```
+/// use atoll::camera::{Camera, Intrinsics, Pose};
+/// use atoll::mask::Mask;
+/// use atoll::vote::{vote_frames, FramesVoteConfig, VoteConfig, VoteCounts};
+/// use nalgebra::{Matrix3, Vector3};
+/// // Cameras at the ENU origin looking along +z, masks that are island everywhere.
+/// let camera = Camera {
+///     intrinsics: Intrinsics::from_vertical_fov(60.0, 64, 48),
+///     pose: Pose { rotation: Matrix3::identity(), centre: Vector3::zeros() },
+/// };
+/// let points = [[0.0, 0.0, 10.0], [0.0, 0.0, 40.0], [3.0, 0.0, 12.0]]; // metres
+/// let load = |_: usize| -> Result<(Camera, Mask), std::io::Error> {
+///     Ok((camera, Mask::new(64, 48, vec![true; 64 * 48]).unwrap()))
+/// };
+/// let configs = [VoteConfig::default(), VoteConfig::paper()];
+/// let out = vote_frames(&points, 4, &configs, &FramesVoteConfig::default(), load, &|_| {})
+///     .unwrap();
+/// assert_eq!(out[1].counts.votes, vec![4, 0, 4]); // the point behind is hidden in 4 frames
+/// let mut one_by_one = VoteCounts::new(points.len());
+/// for _ in 0..4 {
+///     let (cam, mask) = load(0).unwrap();
+///     one_by_one.add_frame(&points, &cam, &mask, &configs[0]).unwrap();
+/// }
+/// assert_eq!(out[0].counts, one_by_one);
+/// ```
+pub fn vote_frames<E, F>(
+    points: &[[f32; 3]],
+    frames: usize,
+    configs: &[VoteConfig],
+    tuning: &FramesVoteConfig,
+    load: F,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<FramesVote>, FramesError<E>>
+where
+    E: std::error::Error + Send + 'static,
+    F: Fn(usize) -> Result<(Camera, Mask), E> + Sync,
+{
+    let invalid = |reason: String| FramesError::Vote {
+        frame: 0,
+        source: VoteError::InvalidConfig { reason },
+    };
+    for cfg in configs {
+        cfg.validate()
+            .map_err(|source| FramesError::Vote { frame: 0, source })?;
+    }
+    if frames > MAX_FRAMES {
+        return Err(invalid(format!(
+            "{frames} frames: at most {MAX_FRAMES} can be voted (the counts are 16-bit); \
+             use fewer frames"
+        )));
+    }
+    // One projection serves every configuration, so they must agree on what is in frame.
+    let min_depth_m = configs.first().map_or(0.0, |c| c.min_depth_m);
+    if configs.iter().any(|c| c.min_depth_m != min_depth_m) {
+        return Err(invalid(
+            "configurations voted together must share min_depth_m".to_string(),
+        ));
+    }
+    let n = points.len();
+    let order = if tuning.spatial_order && n >= SORT_MIN_POINTS {
+        spatial_order(points)
+    } else {
+        None
+    };
+    let sorted: Option<Vec<[f32; 3]>> = order
+        .as_ref()
+        .map(|o| o.par_iter().map(|&i| points[i as usize]).collect());
+    let points = sorted.as_deref().unwrap_or(points);
+    let workers = tuning.workers_for(n, frames, configs.len());
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let failure: Mutex<Option<FramesError<E>>> = Mutex::new(None);
+    let stats: Mutex<Vec<Vec<FrameStats>>> =
+        Mutex::new(vec![vec![FrameStats::default(); frames]; configs.len()]);
+    let results: Mutex<Vec<Worker>> = Mutex::new(Vec::with_capacity(workers));
+
+    rayon::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|_| {
+                let mut worker = Worker::new(n, configs.len());
+                while !stop.load(Ordering::Relaxed) {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= frames {
+                        break;
+                    }
+                    match worker.frame(points, i, configs, &load) {
+                        Ok(frame_stats) => {
+                            let mut all = stats.lock().unwrap_or_else(|e| e.into_inner());
+                            for (c, st) in frame_stats.into_iter().enumerate() {
+                                all[c][i] = st;
+                            }
+                            drop(all);
+                            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                        }
+                        Err(err) => {
+                            stop.store(true, Ordering::Relaxed);
+                            let mut slot = failure.lock().unwrap_or_else(|e| e.into_inner());
+                            if slot.as_ref().is_none_or(|f| err.frame() < f.frame()) {
+                                *slot = Some(err);
+                            }
+                            break;
+                        }
+                    }
+                }
+                worker.scratch = FrameScratch::default();
+                results
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push(worker);
+            });
+        }
+    });
+    if let Some(err) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(err);
+    }
+    let workers = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
+    // Position in the sorted list of each original point.
+    let rank: Option<Vec<u32>> = order.map(|o| {
+        let mut rank = vec![0u32; o.len()];
+        for (j, &i) in o.iter().enumerate() {
+            rank[i as usize] = j as u32;
+        }
+        rank
+    });
+    Ok(stats
+        .into_iter()
+        .enumerate()
+        .map(|(c, frame_stats)| {
+            let counts = sum_counts(&workers, c, n);
+            let counts = match &rank {
+                Some(rank) => {
+                    let back = |v: &[u16]| rank.par_iter().map(|&j| v[j as usize]).collect();
+                    VoteCounts::from_parts(back(&counts.votes), back(&counts.visible))
+                }
+                None => counts,
+            };
+            FramesVote {
+                counts,
+                frame_stats,
+            }
+        })
+        .collect())
+}
+
+/// Saturating sum of configuration `c`'s packed counters over the workers.
+fn sum_counts(workers: &[Worker], c: usize, n: usize) -> VoteCounts {
+    let mut votes = vec![0u16; n];
+    let mut visible = vec![0u16; n];
+    for w in workers {
+        if let Some(packed) = w.counters.get(c) {
+            add_packed(&mut votes, &mut visible, packed);
+        }
+    }
+    VoteCounts::from_parts(votes, visible)
+}
+
+/// Adds packed counters (`visible | votes << 16` per point) to `votes` and `visible`,
+/// saturating at `u16::MAX`.
+pub(crate) fn add_packed(votes: &mut [u16], visible: &mut [u16], packed: &[u32]) {
+    votes
+        .par_iter_mut()
+        .zip(visible.par_iter_mut())
+        .zip(packed.par_iter())
+        .with_min_len(1 << 14)
+        .for_each(|((vo, vi), &p)| {
+            *vi = vi.saturating_add((p & 0xffff) as u16);
+            *vo = vo.saturating_add((p >> 16) as u16);
+        });
+}
+
+/// A worker: its scratch and its counters, reused from frame to frame.
+struct Worker {
+    scratch: FrameScratch,
+    /// Per configuration, per point: `visible | votes << 16` (a worker votes at most
+    /// [`MAX_FRAMES`] frames, so neither half overflows).
+    counters: Vec<Vec<u32>>,
+}
+
+impl Worker {
+    fn new(n: usize, configs: usize) -> Worker {
+        Worker {
+            scratch: FrameScratch::default(),
+            counters: (0..configs).map(|_| vec![0; n]).collect(),
+        }
+    }
+
+    /// Loads and votes frame `i` under every configuration.
+    fn frame<E, F>(
+        &mut self,
+        points: &[[f32; 3]],
+        i: usize,
+        configs: &[VoteConfig],
+        load: &F,
+    ) -> Result<Vec<FrameStats>, FramesError<E>>
+    where
+        E: std::error::Error + 'static,
+        F: Fn(usize) -> Result<(Camera, Mask), E>,
+    {
+        let (camera, mask) = load(i).map_err(|source| FramesError::Load { frame: i, source })?;
+        let mut counters: Vec<&mut [u32]> =
+            self.counters.iter_mut().map(|c| c.as_mut_slice()).collect();
+        vote_frame(
+            points,
+            &camera,
+            &mask,
+            configs,
+            &mut counters,
+            &mut self.scratch,
+        )
+        .map_err(|source| FramesError::Vote { frame: i, source })
+    }
+}
+
+/// Scratch of one frame, reused from frame to frame: the projection cache, a z-buffer per
+/// configuration and the packed mask.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct FrameScratch {
+    /// Per point: packed pixel `u | v << 16` (or [`OUTSIDE`]) and depth bits rounded up.
+    cache: Vec<[u32; 2]>,
+    zbufs: Vec<ZBuffer>,
+    /// The frame's mask, one bit a pixel (a full-HD mask is 259 KB: it stays in L2).
+    bits: BitMask,
+    /// Packed counters of one frame, for [`VoteCounts::add_frame`].
+    pub(crate) packed: Vec<u32>,
+}
+
+/// Votes one frame under each of `configs` (sharing `min_depth_m`, validated by the caller),
+/// adding to the packed counters `counters[c]` (`visible | votes << 16` per point, each as long
+/// as `points`; the caller keeps both halves below 2¹⁶ by voting at most [`MAX_FRAMES`] frames
+/// into them).
+pub(crate) fn vote_frame(
+    points: &[[f32; 3]],
+    camera: &Camera,
+    mask: &Mask,
+    configs: &[VoteConfig],
+    counters: &mut [&mut [u32]],
+    scratch: &mut FrameScratch,
+) -> Result<Vec<FrameStats>, VoteError> {
+    let k = &camera.intrinsics;
+    if (k.width, k.height) != (mask.width(), mask.height()) {
+        return Err(VoteError::SizeMismatch {
+            camera_width: k.width,
+            camera_height: k.height,
+            mask_width: mask.width(),
+            mask_height: mask.height(),
+        });
+    }
+    if k.width > MAX_SIDE_PX || k.height > MAX_SIDE_PX {
+        return Err(VoteError::InvalidConfig {
+            reason: format!(
+                "images of {}×{} pixels are too large to vote (at most {MAX_SIDE_PX} a side)",
+                k.width, k.height
+            ),
+        });
+    }
+    if let Some(c) = counters.iter().find(|c| c.len() != points.len()) {
+        return Err(VoteError::CountMismatch {
+            counts: c.len(),
+            points: points.len(),
+        });
+    }
+    let Some(first) = configs.first() else {
+        return Ok(Vec::new());
+    };
+    let proj = Projector::new(camera, first.min_depth_m);
+    let FrameScratch {
+        cache, zbufs, bits, ..
+    } = scratch;
+    zbufs.resize_with(configs.len(), ZBuffer::default);
+    let mut out = Vec::with_capacity(configs.len());
+    let mut tests = Vec::with_capacity(configs.len());
+    for (cfg, zb) in configs.iter().zip(zbufs.iter_mut()) {
+        let side = cell_side_px(cfg, &proj, points, k.width, k.height);
+        zb.reset(k.width, k.height, side);
+        tests.push((visibility_growth(cfg, k, side), cfg.depth_tolerance_m));
+        out.push(FrameStats {
+            zbuffer_cell_px: side,
+            ..FrameStats::default()
+        });
+    }
+    cache.resize(points.len(), [OUTSIDE, 0]);
+    let in_frame = match zbufs.as_mut_slice() {
+        [a] => pass1(&proj, points, cache, [a]),
+        [a, b] => pass1(&proj, points, cache, [a, b]),
+        many => {
+            let mut n = 0;
+            for zb in many {
+                n = pass1(&proj, points, cache, [zb]);
+            }
+            n
+        }
+    };
+    bits.fill_from(mask);
+    let mut tests: Vec<Test<'_>> = zbufs
+        .iter()
+        .zip(tests)
+        .zip(counters.iter_mut())
+        .map(|((zbuf, (growth, tolerance_m)), packed)| Test {
+            zbuf,
+            growth,
+            tolerance_m,
+            packed,
+            visible_n: 0,
+            voted_n: 0,
+        })
+        .collect();
+    match tests.as_mut_slice() {
+        [a] => pass2(cache, bits, [a]),
+        [a, b] => pass2(cache, bits, [a, b]),
+        many => {
+            for t in many {
+                pass2(cache, bits, [t]);
+            }
+        }
+    }
+    for (st, t) in out.iter_mut().zip(&tests) {
+        st.points_in_frame = in_frame;
+        st.points_visible = t.visible_n;
+        st.points_voted = t.voted_n;
+    }
+    Ok(out)
+}
+
+/// Pass 1 of one frame: projects every point once, caches pixel and depth, and lowers each of
+/// the `N` z-buffers. Returns the number of points in frame.
+///
+/// The projection of a block is branch-free, so it vectorises: two points an instruction on
+/// baseline x86-64 (SSE2), four where the CPU has AVX2, chosen at run time. Both paths compute
+/// the same IEEE operations in the same order (no fused multiply-add), so the results agree bit
+/// for bit.
+fn pass1<const N: usize>(
+    proj: &Projector,
+    points: &[[f32; 3]],
+    cache: &mut [[u32; 2]],
+    zbufs: [&mut ZBuffer; N],
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { pass1_avx2(proj, points, cache, zbufs) };
+    }
+    pass1_portable(proj, points, cache, zbufs)
+}
+
+/// [`pass1`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn pass1_avx2<const N: usize>(
+    proj: &Projector,
+    points: &[[f32; 3]],
+    cache: &mut [[u32; 2]],
+    zbufs: [&mut ZBuffer; N],
+) -> usize {
+    pass1_portable(proj, points, cache, zbufs)
+}
+
+/// [`pass1`] for any CPU.
+#[inline(always)]
+fn pass1_portable<const N: usize>(
+    proj: &Projector,
+    points: &[[f32; 3]],
+    cache: &mut [[u32; 2]],
+    mut zbufs: [&mut ZBuffer; N],
+) -> usize {
+    const BLOCK: usize = 256;
+    let mut in_frame = 0usize;
+    for (pts, slots) in points.chunks(BLOCK).zip(cache.chunks_mut(BLOCK)) {
+        proj.project_block(pts, slots, OUTSIDE);
+        for &[uv, bits] in slots.iter() {
+            if uv != OUTSIDE {
+                let (u, v) = (uv & 0xffff, uv >> 16);
+                for zb in zbufs.iter_mut() {
+                    zb.lower(u, v, bits);
+                }
+                in_frame += 1;
+            }
+        }
+    }
+    in_frame
+}
+
+/// One configuration's side of pass 2.
+struct Test<'a> {
+    zbuf: &'a ZBuffer,
+    growth: f64,
+    tolerance_m: f64,
+    packed: &'a mut [u32],
+    visible_n: usize,
+    voted_n: usize,
+}
+
+/// Pass 2 of one frame: visibility and votes of every cached point under the `N` tests,
+/// branch-free after the in-frame test (visibility is data-dependent and mispredicts).
+fn pass2<const N: usize>(cache: &[[u32; 2]], mask: &BitMask, mut tests: [&mut Test<'_>; N]) {
+    for (i, &[uv, zb]) in cache.iter().enumerate() {
+        if uv == OUTSIDE {
+            continue;
+        }
+        let (u, v) = (uv & 0xffff, uv >> 16);
+        let z = f64::from(f32::from_bits(zb));
+        let on_island = mask.get(u, v);
+        for t in tests.iter_mut() {
+            let seen = z <= t.zbuf.zmin(u, v) * t.growth + t.tolerance_m;
+            let voted = seen & on_island;
+            t.visible_n += usize::from(seen);
+            t.voted_n += usize::from(voted);
+            if let Some(c) = t.packed.get_mut(i) {
+                *c += u32::from(seen) | (u32::from(voted) << 16);
+            }
+        }
+    }
+}
+
+/// A mask packed one bit a pixel, row-major.
+#[derive(Debug, Default, Clone)]
+struct BitMask {
+    words: Vec<u64>,
+    width: usize,
+}
+
+impl BitMask {
+    fn fill_from(&mut self, mask: &Mask) {
+        let bits = mask.bits();
+        self.width = mask.width() as usize;
+        self.words.clear();
+        self.words.extend(bits.chunks(64).map(|chunk| {
+            chunk
+                .iter()
+                .enumerate()
+                .fold(0u64, |w, (j, &b)| w | (u64::from(b) << j))
+        }));
+    }
+
+    /// The bit of an in-image pixel (false outside).
+    #[inline(always)]
+    fn get(&self, u: u32, v: u32) -> bool {
+        let i = v as usize * self.width + u as usize;
+        self.words
+            .get(i >> 6)
+            .is_some_and(|w| (w >> (i & 63)) & 1 == 1)
+    }
+}

@@ -1,0 +1,103 @@
+//! A locality-preserving order of the cloud for voting.
+//!
+//! Reconstructions list points frame by frame in pixel order, so the same ground comes back
+//! once per source frame and consecutive rows are a whole image row apart. Voting walks the
+//! points and touches, per point, a z-buffer cell and a mask pixel at its projection: in that
+//! order the z-buffers' working set outgrows the L2 cache. Sorted along a Z-order (Morton)
+//! curve of their ENU x and y, points that are near in space are near in the list, so their
+//! projections are near in every frame and the cells stay cached. Measured on a 10 M-point,
+//! full-HD scene: docs/performance.md.
+
+use rayon::prelude::*;
+
+/// The indices of `points` (ENU metres) sorted along a Z-order curve of their x and y on a
+/// 2¹⁶ × 2¹⁶ grid over their bounding box (ties in cloud order; a non-finite coordinate counts
+/// as the box's low edge). `None` when the cloud has more than `u32::MAX` points.
+pub(crate) fn spatial_order(points: &[[f32; 3]]) -> Option<Vec<u32>> {
+    u32::try_from(points.len()).ok()?;
+    let finite = |v: f32| if v.is_finite() { Some(v) } else { None };
+    let (lo, hi) = points
+        .par_iter()
+        .fold(
+            || ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]),
+            |(mut lo, mut hi), p| {
+                for k in 0..2 {
+                    if let Some(v) = finite(p[k]) {
+                        lo[k] = lo[k].min(v);
+                        hi[k] = hi[k].max(v);
+                    }
+                }
+                (lo, hi)
+            },
+        )
+        .reduce(
+            || ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]),
+            |a, b| {
+                (
+                    [a.0[0].min(b.0[0]), a.0[1].min(b.0[1])],
+                    [a.1[0].max(b.1[0]), a.1[1].max(b.1[1])],
+                )
+            },
+        );
+    let scale = |k: usize| {
+        let span = f64::from(hi[k]) - f64::from(lo[k]);
+        if span > 0.0 {
+            65535.0 / span
+        } else {
+            0.0
+        }
+    };
+    let (sx, sy) = (scale(0), scale(1));
+    let cell = |v: f32, lo: f32, s: f64| -> u32 {
+        // Saturating casts: NaN and values off the box land on an edge.
+        ((f64::from(v) - f64::from(lo)) * s).clamp(0.0, 65535.0) as u32
+    };
+    let mut keys: Vec<(u32, u32)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let code = interleave(cell(p[0], lo[0], sx)) | (interleave(cell(p[1], lo[1], sy)) << 1);
+            (code, i as u32)
+        })
+        .collect();
+    keys.par_sort_unstable();
+    Some(keys.into_iter().map(|(_, i)| i).collect())
+}
+
+/// Spreads the low 16 bits of `x` to the even bits of the result.
+fn interleave(x: u32) -> u32 {
+    let mut x = x & 0xffff;
+    x = (x | (x << 8)) & 0x00ff_00ff;
+    x = (x | (x << 4)) & 0x0f0f_0f0f;
+    x = (x | (x << 2)) & 0x3333_3333;
+    (x | (x << 1)) & 0x5555_5555
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interleaves_bits() {
+        assert_eq!(interleave(0b1011), 0b100_0101);
+        assert_eq!(interleave(0xffff), 0x5555_5555);
+    }
+
+    #[test]
+    fn orders_a_permutation_along_z() {
+        // A 4 × 4 grid listed row by row comes out in Z order, and every index once.
+        let points: Vec<[f32; 3]> = (0..16)
+            .map(|i| [(i % 4) as f32, (i / 4) as f32, 0.0])
+            .collect();
+        let order = spatial_order(&points).unwrap();
+        assert_eq!(&order[..4], &[0, 1, 4, 5]);
+        let mut seen = order.clone();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..16).collect::<Vec<u32>>());
+        // Degenerate and non-finite clouds still give a permutation.
+        let odd = [[f32::NAN, 1.0, 0.0], [2.0, 2.0, 0.0], [2.0, 2.0, 5.0]];
+        let mut o = spatial_order(&odd).unwrap();
+        o.sort_unstable();
+        assert_eq!(o, vec![0, 1, 2]);
+    }
+}
