@@ -36,6 +36,12 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Write a synthetic island scene (GES tracking, Pi-Long reconstruction, masks, truth).
     Synth(cli::synth::SynthArgs),
+    /// Reconstruct a Pi-Long folder from frames with a Pi3-style ONNX model.
+    Reconstruct(cli::reconstruct::ReconstructArgs),
+    /// Write one island mask PNG per frame with a segmentation ONNX model.
+    Segment(cli::segment::SegmentArgs),
+    /// Time every stage on a generated large scene (time and peak memory per stage).
+    Bench(cli::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +65,9 @@ fn main() -> ExitCode {
         Command::Locate(args) => cli::locate::run(args, &ui),
         Command::Plan(args) => cli::plan::run(args, &ui),
         Command::Synth(args) => cli::synth::run(args, &ui),
+        Command::Reconstruct(args) => cli::reconstruct::run(args, &ui),
+        Command::Segment(args) => cli::segment::run(args, &ui),
+        Command::Bench(args) => cli::bench::run(args, &ui),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

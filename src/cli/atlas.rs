@@ -397,7 +397,7 @@ fn measure_island(
     };
     let quiet = Ui { quiet: true };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        measure_to(&paths, job.config, job.export_config, &quiet)
+        measure_to(&paths, job.config, job.export_config, &quiet, None)
     }));
     let measured = match outcome {
         Ok(r) => r,

@@ -1,5 +1,6 @@
 //! `atoll measure`: tracking JSON + Pi-Long folder + masks folder → report.json.
 
+use super::stages::StageClock;
 use super::ui::Ui;
 use super::UsageError;
 use anyhow::{Context, Result};
@@ -267,7 +268,7 @@ pub fn run(args: MeasureArgs, ui: &Ui) -> Result<()> {
         out: &args.out,
         name: None,
     };
-    measure_to(&paths, &config, export_config.as_ref(), ui)
+    measure_to(&paths, &config, export_config.as_ref(), ui, None)
 }
 
 /// Reads, measures and writes the report of one scene.
@@ -276,7 +277,14 @@ pub fn measure_to(
     config: &MeasureConfig,
     export_config: Option<&ExportConfig>,
     ui: &Ui,
+    clock: Option<&StageClock>,
 ) -> Result<()> {
+    let stage = |name: &str| {
+        if let Some(c) = clock {
+            c.start(name);
+        }
+    };
+    stage("read");
     let start = Instant::now();
     let mut output = StagedOutput::create(paths.out).context("creating the output folder")?;
     let tracking = ges::read_tracking_file(paths.tracking)?;
@@ -302,7 +310,14 @@ pub fn measure_to(
         })
         .collect();
     let bar = ui.progress(tracked.len() as u64, "voting");
-    let progress = |_: &str, done: u64, _: u64| bar.set_position(done);
+    let progress = |name: &str, done: u64, _: u64| match name {
+        "voting" => {
+            stage("vote");
+            bar.set_position(done);
+        }
+        "area" => stage("grid"),
+        other => stage(other),
+    };
     let m = measure(
         &tracked,
         &reconstruction.poses,
@@ -352,6 +367,7 @@ pub fn measure_to(
     report.inference = inference_report(paths.reconstruction, paths.masks);
     if let Some(export_config) = export_config {
         let t = Instant::now();
+        stage("contour");
         let gis = export(&m, export_config).context("georeferencing the island")?;
         report.coastline = Some(CoastlineReport::new(&gis.coastline));
         report.geodesic = Some(GeodesicReport {
@@ -360,6 +376,7 @@ pub fn measure_to(
         });
         let name = paths.name.clone().unwrap_or_else(|| "island".to_string());
         let scene = paths.reconstruction.display().to_string();
+        stage("products");
         report.products = Some(super::products::write_products(
             &mut output,
             &m,

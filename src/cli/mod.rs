@@ -2,12 +2,16 @@
 //! validated library configuration, runs the library and reports.
 
 pub mod atlas;
+pub mod bench;
 pub mod compare;
 pub mod locate;
 pub mod measure;
 pub mod plan;
 pub mod products;
+pub mod reconstruct;
 pub mod run;
+pub mod segment;
+pub mod stages;
 pub mod synth;
 pub mod ui;
 

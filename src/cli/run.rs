@@ -98,7 +98,7 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
         out: &args.out,
         name,
     };
-    measure_to(&paths, &config, export_config.as_ref(), ui)
+    measure_to(&paths, &config, export_config.as_ref(), ui, None)
         .with_context(|| format!("running scene {}", args.scene.display()))
 }
 
