@@ -23,6 +23,7 @@ use crate::vote::{
 };
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Where the cameras used for back-projection come from.
@@ -171,9 +172,36 @@ pub enum MeasureError {
         #[source]
         source: VoteError,
     },
+    /// Every mask is empty: no frame marks any island pixel.
+    #[error(
+        "no frame's mask marks any island pixel: check the segmentation (prompt, threshold) or \
+         the masks folder"
+    )]
+    NoIslandInMasks,
+    /// Every mask is full: every frame marks every pixel as island.
+    #[error("every mask marks every pixel as island: the segmenter found no sea; check the masks")]
+    AllMasksFull,
     /// An area estimate failed.
     #[error("estimating the area")]
     Area(#[from] AreaError),
+}
+
+/// Whether `bits` has a set flag, and whether all its flags are set (false when empty). Scans
+/// in blocks so the reductions vectorise, and stops once both a set and a clear flag were seen
+/// (for a real mask, within its first rows of sea and first island pixel).
+fn island_extent(bits: &[bool]) -> (bool, bool) {
+    let (mut any, mut all) = (false, !bits.is_empty());
+    for block in bits.chunks(4096) {
+        let (a, l) = block
+            .iter()
+            .fold((false, true), |(a, l), &b| (a | b, l & b));
+        any |= a;
+        all &= l;
+        if any && !all {
+            break;
+        }
+    }
+    (any, all)
 }
 
 /// Wall-clock seconds per stage.
@@ -283,8 +311,18 @@ pub fn measure(
     }
     let total = tracked.len() as u64;
     progress("voting", 0, total);
+    // Frames whose mask marks some island pixel, and frames whose mask marks every pixel.
+    let frames_with_island = AtomicUsize::new(0);
+    let frames_all_island = AtomicUsize::new(0);
     let load = |i: usize| -> Result<(Camera, Mask), MaskLoadError> {
         let mask = masks.mask(i).map_err(MaskLoadError)?;
+        let (any, all) = island_extent(mask.bits());
+        if any {
+            frames_with_island.fetch_add(1, Ordering::Relaxed);
+        }
+        if all {
+            frames_all_island.fetch_add(1, Ordering::Relaxed);
+        }
         let pose = match config.project_with {
             ProjectWith::Reconstruction => aligned_poses[i],
             ProjectWith::Tracking => real_cameras[i].pose,
@@ -312,6 +350,14 @@ pub fn measure(
         },
         FramesError::Vote { frame, source } => MeasureError::Vote { frame, source },
     })?;
+    // Every frame was loaded once; masks that mark nothing, or everything, say nothing about
+    // the island and would only fail later as a generic area error.
+    if frames_with_island.load(Ordering::Relaxed) == 0 {
+        return Err(MeasureError::NoIslandInMasks);
+    }
+    if frames_all_island.load(Ordering::Relaxed) == tracked.len() {
+        return Err(MeasureError::AllMasksFull);
+    }
     let mut voted = voted.into_iter();
     let (Some(main), paper_voted) = (voted.next(), voted.next()) else {
         unreachable!("vote_frames returns one result per configuration")
@@ -390,5 +436,27 @@ pub fn mean_origin(tracked: &[TrackedCamera]) -> Geodetic {
         latitude_deg: n.z.asin().to_degrees(),
         longitude_deg: n.y.atan2(n.x).to_degrees(),
         height_m: 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::island_extent;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn island_extent_agrees_with_brute_force() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for case in 0..200 {
+            let len = rng.gen_range(0..20_000);
+            let p_set = [0.0, 1.0, 1e-4, 0.5, 1.0 - 1e-4][case % 5];
+            let bits: Vec<bool> = (0..len).map(|_| rng.gen_bool(p_set)).collect();
+            let expected = (
+                bits.iter().any(|&b| b),
+                !bits.is_empty() && bits.iter().all(|&b| b),
+            );
+            assert_eq!(island_extent(&bits), expected, "case {case}, {len} flags");
+        }
     }
 }
