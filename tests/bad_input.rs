@@ -300,23 +300,6 @@ fn nan_in_tracking_names_the_file() {
 }
 
 #[test]
-fn tracked_cameras_all_at_one_point_fail_cleanly() {
-    let h = Harness::new();
-    let scene = scene_copy(&h);
-    edit_tracking(&scene, |v| {
-        let first = v["cameraFrames"][0]["coordinate"].clone();
-        for f in v["cameraFrames"].as_array_mut().unwrap() {
-            f["coordinate"] = first.clone();
-        }
-    });
-    let err = run_fails(&h, &scene, &scene);
-    assert!(err.contains("aligning"), "{err}");
-}
-
-#[test]
-#[ignore = "needs: src/cli/measure.rs measure_to names the tracking file on \
-            MeasureError::Align(Degenerate) of the tracked side (e.g. context \
-            \"{tracking}: the tracked cameras ...\")"]
 fn tracked_cameras_all_at_one_point_name_the_tracking_file() {
     let h = Harness::new();
     let scene = scene_copy(&h);
@@ -326,7 +309,14 @@ fn tracked_cameras_all_at_one_point_name_the_tracking_file() {
             f["coordinate"] = first.clone();
         }
     });
-    run_fails(&h, &scene, &tracking_path(&scene));
+    let tracking = tracking_path(&scene);
+    let err = run_fails(&h, &scene, &tracking);
+    let expected = format!(
+        "{}: aligning the reconstruction to the tracked cameras: all tracked camera centres \
+         are at one point",
+        tracking.display()
+    );
+    assert!(err.contains(&expected), "{err}");
 }
 
 #[test]
@@ -357,36 +347,52 @@ fn full(w: u32, h: u32) -> atoll::mask::Mask {
 }
 
 #[test]
-fn empty_masks_fail_cleanly() {
-    let h = Harness::new();
-    let scene = scene_copy(&h);
-    rewrite_masks(&scene, atoll::mask::Mask::empty);
-    let err = run_fails(&h, &scene, &scene);
-    assert!(err.contains("island points"), "{err}");
-}
-
-#[test]
-#[ignore = "needs: src/measure.rs a typed MeasureError::NoIslandInMasks (\"no frame's mask \
-            marks any island pixel\") raised before voting, and src/cli/measure.rs naming the \
-            masks folder with it"]
 fn empty_masks_name_the_masks_folder() {
     let h = Harness::new();
     let scene = scene_copy(&h);
     rewrite_masks(&scene, atoll::mask::Mask::empty);
-    let err = run_fails(&h, &scene, &scene.join("masks"));
-    assert!(err.contains("no frame's mask marks any island"), "{err}");
+    let masks = scene.join("masks");
+    let err = run_fails(&h, &scene, &masks);
+    let expected = format!(
+        "{}: no frame's mask marks any island pixel: check the segmentation",
+        masks.display()
+    );
+    assert!(err.contains(&expected), "{err}");
 }
 
 #[test]
-#[ignore = "needs: src/measure.rs a typed MeasureError::AllMasksFull (\"every mask marks every \
-            pixel as island\") raised before voting, and src/cli/measure.rs naming the masks \
-            folder with it"]
 fn all_white_masks_name_the_masks_folder() {
     let h = Harness::new();
     let scene = scene_copy(&h);
     rewrite_masks(&scene, full);
-    let err = run_fails(&h, &scene, &scene.join("masks"));
-    assert!(err.contains("every pixel"), "{err}");
+    let masks = scene.join("masks");
+    let err = run_fails(&h, &scene, &masks);
+    let expected = format!(
+        "{}: every mask marks every pixel as island: the segmenter found no sea",
+        masks.display()
+    );
+    assert!(err.contains(&expected), "{err}");
+}
+
+#[test]
+fn masks_all_white_but_one_are_measured() {
+    // Only when every mask is full is the segmentation refused: one frame with sea is enough.
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let keep = mask_paths(&scene)[3].clone();
+    let kept = std::fs::read(&keep).unwrap();
+    rewrite_masks(&scene, full);
+    std::fs::write(&keep, kept).unwrap();
+    let out = h.path("out");
+    let run = h.atoll([
+        "run".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert_eq!(run.code(), 0, "{}", run.stderr());
+    assert!(out.join("report.json").is_file());
 }
 
 #[test]
@@ -401,13 +407,27 @@ fn one_mask_of_the_wrong_size_names_the_file() {
 }
 
 #[test]
-#[ignore = "needs: src/measure.rs (or src/cli/measure.rs) refuses masks whose aspect ratio \
-            differs from the tracking's width×height, naming the first mask file"]
 fn masks_of_another_aspect_ratio_name_the_first_mask() {
     let h = Harness::new();
     let scene = scene_copy(&h);
     rewrite_masks(&scene, |_, _| full(100, 100));
-    run_fails(&h, &scene, &mask_paths(&scene)[0]);
+    let err = run_fails(&h, &scene, &mask_paths(&scene)[0]);
+    assert!(
+        err.contains("mask size 100×100 pixels has another aspect ratio than the 480×270 render"),
+        "{err}"
+    );
+    assert!(err.contains("tracking.json"), "{err}");
+}
+
+#[test]
+fn masks_scaled_with_rounding_are_accepted() {
+    // 480×270 scaled by 1/3.7 is 129.7×72.97: 130×73 keeps the ratio within rounding.
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    rewrite_masks(&scene, |_, _| atoll::mask::Mask::empty(130, 73));
+    let err = run_fails(&h, &scene, &scene.join("masks"));
+    assert!(!err.contains("aspect ratio"), "{err}");
+    assert!(err.contains("no frame's mask marks any island"), "{err}");
 }
 
 #[test]

@@ -4,7 +4,7 @@ use super::stages::StageClock;
 use super::ui::Ui;
 use super::UsageError;
 use anyhow::{Context, Result};
-use atoll::align::AlignConfig;
+use atoll::align::{AlignConfig, AlignError, Centres};
 use atoll::area::{AreaConfig, PaperAreaConfig};
 use atoll::export::{export, ExportConfig};
 use atoll::geodesy::Geodetic;
@@ -13,7 +13,7 @@ use atoll::io::report::{
     InferenceReport, InputInfo, Inputs, Report, INFERENCE_FILE,
 };
 use atoll::io::{ges, masks, output::StagedOutput, pilong};
-use atoll::measure::{measure, MeasureConfig, ProjectWith, TrackedCamera};
+use atoll::measure::{measure, MeasureConfig, MeasureError, ProjectWith, TrackedCamera};
 use atoll::vote::{VoteConfig, VoteRule, ZBufferCell};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -299,6 +299,9 @@ pub fn measure_to(
         reconstruction.cloud.len(),
         mask_paths.len()
     );
+    if let Some(first) = mask_paths.first() {
+        check_mask_aspect(first, (tracking.width, tracking.height), paths.tracking)?;
+    }
     let tracked: Vec<TrackedCamera> = tracking
         .frames
         .iter()
@@ -326,7 +329,7 @@ pub fn measure_to(
         config,
         &progress,
     )
-    .with_context(|| format!("measuring {}", paths.reconstruction.display()))?;
+    .map_err(|e| measure_error_in(e, paths))?;
     bar.finish_and_clear();
     log::info!(
         "alignment: scale {:.6}, RMSE {:.3} m, max {:.3} m, {} frames dropped{}",
@@ -405,6 +408,55 @@ pub fn measure_to(
         report.alignment.rmse_m,
         paths.out.display()
     ));
+    Ok(())
+}
+
+/// Places a measurement error at the input it is about: the masks folder when the masks mark
+/// nothing or everything, the tracking file when the tracked cameras cannot be aligned to, and
+/// otherwise the reconstruction folder (the measurement as a whole).
+fn measure_error_in(e: MeasureError, paths: &MeasurePaths<'_>) -> anyhow::Error {
+    let at = match &e {
+        MeasureError::NoIslandInMasks | MeasureError::AllMasksFull => paths.masks,
+        MeasureError::Align(
+            AlignError::Coincident {
+                which: Centres::Tracked,
+            }
+            | AlignError::Collinear {
+                which: Centres::Tracked,
+                ..
+            }
+            | AlignError::NonFinite {
+                which: Centres::Tracked,
+                ..
+            },
+        ) => paths.tracking,
+        _ => {
+            let scene = paths.reconstruction.display().to_string();
+            return anyhow::Error::new(e).context(format!("measuring {scene}"));
+        }
+    };
+    anyhow::Error::new(e).context(at.display().to_string())
+}
+
+/// Refuses masks whose aspect ratio differs from the render's `width×height` in the tracking
+/// export (masks may be scaled, so only the ratio is compared, within rounding of the mask size
+/// to whole pixels). `first` is the first mask file; its header alone is read.
+fn check_mask_aspect(first: &Path, render: (u32, u32), tracking: &Path) -> Result<()> {
+    let (w_m, h_m) = masks::read_mask_size_file(first)?;
+    if u64::from(w_m) * u64::from(h_m) > masks::MAX_MASK_PIXELS {
+        // Decoding it reports the size limit, naming the file.
+        return Ok(());
+    }
+    let (w_t, h_t) = (u64::from(render.0), u64::from(render.1));
+    let skew = (u64::from(w_m) * h_t).abs_diff(u64::from(h_m) * w_t);
+    if skew > w_t.max(h_t) {
+        anyhow::bail!(
+            "{}: mask size {w_m}×{h_m} pixels has another aspect ratio than the {w_t}×{h_t} render \
+             of {}; the masks must be that render's frames (scaled is fine), in the same order",
+            first.display(),
+            tracking.display()
+        );
+    }
     Ok(())
 }
 
