@@ -10,8 +10,12 @@
 
 use rayon::prelude::*;
 
+/// Bits of each axis in the Z-order code: a 2048 × 2048 grid over the bounding box (1.5 m
+/// cells on a 3 km scene), fine enough that a cell's points project close together.
+const AXIS_BITS: u32 = 11;
+
 /// The indices of `points` (ENU metres) sorted along a Z-order curve of their x and y on a
-/// 2¹⁶ × 2¹⁶ grid over their bounding box (ties in cloud order; a non-finite coordinate counts
+/// 2¹¹ × 2¹¹ grid over their bounding box (ties in cloud order; a non-finite coordinate counts
 /// as the box's low edge). `None` when the cloud has more than `u32::MAX` points.
 pub(crate) fn spatial_order(points: &[[f32; 3]]) -> Option<Vec<u32>> {
     u32::try_from(points.len()).ok()?;
@@ -42,7 +46,7 @@ pub(crate) fn spatial_order(points: &[[f32; 3]]) -> Option<Vec<u32>> {
     let scale = |k: usize| {
         let span = f64::from(hi[k]) - f64::from(lo[k]);
         if span > 0.0 {
-            65535.0 / span
+            f64::from((1u32 << AXIS_BITS) - 1) / span
         } else {
             0.0
         }
@@ -50,18 +54,44 @@ pub(crate) fn spatial_order(points: &[[f32; 3]]) -> Option<Vec<u32>> {
     let (sx, sy) = (scale(0), scale(1));
     let cell = |v: f32, lo: f32, s: f64| -> u32 {
         // Saturating casts: NaN and values off the box land on an edge.
-        ((f64::from(v) - f64::from(lo)) * s).clamp(0.0, 65535.0) as u32
+        ((f64::from(v) - f64::from(lo)) * s).clamp(0.0, f64::from((1u32 << AXIS_BITS) - 1)) as u32
     };
-    let mut keys: Vec<(u32, u32)> = points
+    let keys: Vec<u64> = points
         .par_iter()
         .enumerate()
         .map(|(i, p)| {
             let code = interleave(cell(p[0], lo[0], sx)) | (interleave(cell(p[1], lo[1], sy)) << 1);
-            (code, i as u32)
+            (u64::from(code) << 32) | i as u64
         })
         .collect();
-    keys.par_sort_unstable();
-    Some(keys.into_iter().map(|(_, i)| i).collect())
+    let sorted = radix_sort_by_code(keys);
+    Some(sorted.into_iter().map(|k| k as u32).collect())
+}
+
+/// Stable LSD radix sort of `code << 32 | index` keys by their 2·[`AXIS_BITS`]-bit code, in
+/// two passes of one axis width each. Written here because a comparison sort of 10 M keys took
+/// 6.5 G instructions (callgrind), a third of the whole run; this takes about 20 a key.
+fn radix_sort_by_code(mut keys: Vec<u64>) -> Vec<u64> {
+    const BUCKETS: usize = 1 << AXIS_BITS;
+    let mut other = vec![0u64; keys.len()];
+    for pass in 0..2 {
+        let shift = 32 + pass * AXIS_BITS;
+        let digit = |k: u64| ((k >> shift) as usize) & (BUCKETS - 1);
+        let mut start = vec![0usize; BUCKETS + 1];
+        for &k in &keys {
+            start[digit(k) + 1] += 1;
+        }
+        for b in 0..BUCKETS {
+            start[b + 1] += start[b];
+        }
+        for &k in &keys {
+            let d = digit(k);
+            other[start[d]] = k;
+            start[d] += 1;
+        }
+        std::mem::swap(&mut keys, &mut other);
+    }
+    keys
 }
 
 /// Spreads the low 16 bits of `x` to the even bits of the result.
@@ -76,6 +106,18 @@ fn interleave(x: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn radix_sort_matches_a_stable_sort() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let keys: Vec<u64> = (0..10_000u64)
+            .map(|i| (u64::from(rng.gen_range(0u32..1 << (2 * AXIS_BITS))) << 32) | i)
+            .collect();
+        let mut expected = keys.clone();
+        expected.sort_by_key(|k| k >> 32); // stable: ties keep index order
+        assert_eq!(radix_sort_by_code(keys), expected);
+    }
 
     #[test]
     fn interleaves_bits() {
