@@ -388,6 +388,7 @@ impl VoteCounts {
         packed.resize(points.len(), 0);
         let stats = frames::vote_frame(
             points,
+            &[],
             camera,
             mask,
             std::slice::from_ref(cfg),

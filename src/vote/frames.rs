@@ -191,6 +191,7 @@ where
         .as_ref()
         .map(|o| o.par_iter().map(|&i| points[i as usize]).collect());
     let points = sorted.as_deref().unwrap_or(points);
+    let boxes = block_boxes(points);
     let workers = tuning.workers_for(n, frames, configs.len());
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
@@ -209,7 +210,7 @@ where
                     if i >= frames {
                         break;
                     }
-                    match worker.frame(points, i, configs, &load) {
+                    match worker.frame(points, &boxes, i, configs, &load) {
                         Ok(frame_stats) => {
                             let mut all = stats.lock().unwrap_or_else(|e| e.into_inner());
                             for (c, st) in frame_stats.into_iter().enumerate() {
@@ -315,6 +316,7 @@ impl Worker {
     fn frame<E, F>(
         &mut self,
         points: &[[f32; 3]],
+        boxes: &[BlockBox],
         i: usize,
         configs: &[VoteConfig],
         load: &F,
@@ -328,6 +330,7 @@ impl Worker {
             self.counters.iter_mut().map(|c| c.as_mut_slice()).collect();
         vote_frame(
             points,
+            boxes,
             &camera,
             &mask,
             configs,
@@ -352,11 +355,14 @@ pub(crate) struct FrameScratch {
 }
 
 /// Votes one frame under each of `configs` (sharing `min_depth_m`, validated by the caller),
+/// skipping the blocks of [`BLOCK`] points whose bounding box (`boxes`, empty for none) is out
+/// of frame,
 /// adding to the packed counters `counters[c]` (`visible | votes << 16` per point, each as long
 /// as `points`; the caller keeps both halves below 2¹⁶ by voting at most [`MAX_FRAMES`] frames
 /// into them).
 pub(crate) fn vote_frame(
     points: &[[f32; 3]],
+    boxes: &[BlockBox],
     camera: &Camera,
     mask: &Mask,
     configs: &[VoteConfig],
@@ -407,12 +413,12 @@ pub(crate) fn vote_frame(
     }
     cache.resize(points.len(), [OUTSIDE, 0]);
     let in_frame = match zbufs.as_mut_slice() {
-        [a] => pass1(&proj, points, cache, [a]),
-        [a, b] => pass1(&proj, points, cache, [a, b]),
+        [a] => pass1(&proj, points, boxes, cache, [a]),
+        [a, b] => pass1(&proj, points, boxes, cache, [a, b]),
         many => {
             let mut n = 0;
             for zb in many {
-                n = pass1(&proj, points, cache, [zb]);
+                n = pass1(&proj, points, boxes, cache, [zb]);
             }
             n
         }
@@ -458,15 +464,16 @@ pub(crate) fn vote_frame(
 fn pass1<const N: usize>(
     proj: &Projector,
     points: &[[f32; 3]],
+    boxes: &[BlockBox],
     cache: &mut [[u32; 2]],
     zbufs: [&mut ZBuffer; N],
 ) -> usize {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { pass1_avx2(proj, points, cache, zbufs) };
+        return unsafe { pass1_avx2(proj, points, boxes, cache, zbufs) };
     }
-    pass1_portable(proj, points, cache, zbufs)
+    pass1_portable(proj, points, boxes, cache, zbufs)
 }
 
 /// [`pass1`] compiled for AVX2.
@@ -478,10 +485,11 @@ fn pass1<const N: usize>(
 unsafe fn pass1_avx2<const N: usize>(
     proj: &Projector,
     points: &[[f32; 3]],
+    boxes: &[BlockBox],
     cache: &mut [[u32; 2]],
     zbufs: [&mut ZBuffer; N],
 ) -> usize {
-    pass1_portable(proj, points, cache, zbufs)
+    pass1_portable(proj, points, boxes, cache, zbufs)
 }
 
 /// [`pass1`] for any CPU.
@@ -489,12 +497,23 @@ unsafe fn pass1_avx2<const N: usize>(
 fn pass1_portable<const N: usize>(
     proj: &Projector,
     points: &[[f32; 3]],
+    boxes: &[BlockBox],
     cache: &mut [[u32; 2]],
     mut zbufs: [&mut ZBuffer; N],
 ) -> usize {
-    const BLOCK: usize = 256;
     let mut in_frame = 0usize;
-    for (pts, slots) in points.chunks(BLOCK).zip(cache.chunks_mut(BLOCK)) {
+    for (b, (pts, slots)) in points
+        .chunks(BLOCK)
+        .zip(cache.chunks_mut(BLOCK))
+        .enumerate()
+    {
+        if boxes
+            .get(b)
+            .is_some_and(|bb| bb.finite && proj.box_outside(&bb.lo, &bb.hi))
+        {
+            slots.fill([OUTSIDE, 0]);
+            continue;
+        }
         proj.project_block(pts, slots, OUTSIDE);
         for &[uv, bits] in slots.iter() {
             if uv != OUTSIDE {
@@ -539,6 +558,42 @@ fn pass2<const N: usize>(cache: &[[u32; 2]], mask: &BitMask, mut tests: [&mut Te
             }
         }
     }
+}
+
+/// Points per culling block.
+pub(crate) const BLOCK: usize = 256;
+
+/// The bounding box of [`BLOCK`] consecutive points, world metres.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BlockBox {
+    lo: [f32; 3],
+    hi: [f32; 3],
+    /// False when a coordinate is not finite: such a block is always projected.
+    finite: bool,
+}
+
+/// The box of every block of [`BLOCK`] points, in order. Spatially sorted points make tight
+/// boxes, so whole blocks outside a frame are skipped without projecting their points. A block
+/// holding a non-finite coordinate is never culled.
+fn block_boxes(points: &[[f32; 3]]) -> Vec<BlockBox> {
+    points
+        .par_chunks(BLOCK)
+        .map(|block| {
+            let mut b = BlockBox {
+                lo: [f32::INFINITY; 3],
+                hi: [f32::NEG_INFINITY; 3],
+                finite: true,
+            };
+            for p in block {
+                for (k, &c) in p.iter().enumerate() {
+                    b.finite &= c.is_finite();
+                    b.lo[k] = b.lo[k].min(c);
+                    b.hi[k] = b.hi[k].max(c);
+                }
+            }
+            b
+        })
+        .collect()
 }
 
 /// A mask packed one bit a pixel, row-major.

@@ -131,3 +131,34 @@ fn refuses_inconsistent_configurations() {
     let none = vote_frames(&points, 0, &[near], &tuning, load, &|_| {}).unwrap();
     assert!(none[0].counts.votes.iter().all(|&v| v == 0));
 }
+
+#[test]
+fn culled_boxes_hold_no_point_in_frame() {
+    use super::zbuffer::Projector;
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(24);
+    let (mut culled, mut kept) = (0, 0);
+    for _ in 0..400 {
+        let cam = random_camera(&mut rng, 160, 120);
+        let proj = Projector::new(&cam, 0.1);
+        let c: [f32; 3] = std::array::from_fn(|_| rng.gen_range(-150.0..150.0));
+        let h: [f32; 3] = std::array::from_fn(|_| rng.gen_range(0.1..20.0));
+        let lo = [c[0] - h[0], c[1] - h[1], c[2] - h[2]];
+        let hi = [c[0] + h[0], c[1] + h[1], c[2] + h[2]];
+        if !proj.box_outside(&lo, &hi) {
+            kept += 1;
+            continue;
+        }
+        culled += 1;
+        // Corners, edge midpoints and random points of a culled box are all out of frame.
+        for _ in 0..200 {
+            let p: [f32; 3] = std::array::from_fn(|k| match rng.gen_range(0..3) {
+                0 => lo[k],
+                1 => hi[k],
+                _ => rng.gen_range(lo[k]..=hi[k]),
+            });
+            assert!(proj.project(&p).is_none(), "{p:?} in frame in a culled box");
+        }
+    }
+    assert!(culled > 50 && kept > 50, "culled {culled}, kept {kept}");
+}

@@ -77,6 +77,46 @@ impl Projector {
         Some((u as u32, v as u32, z))
     }
 
+    /// True when no point of the finite axis-aligned box `lo..=hi` (world metres) can be in
+    /// frame:
+    /// the whole box lies beyond the near plane or beyond one side of the image.
+    ///
+    /// Each frustum side is an affine function of the point (left: `fx·x + cx·z`, which has the
+    /// sign of `u` where `z > 0`), so its extremes over the box are at corners. The box counts
+    /// as outside only by a margin of 0.01 px (1 µm at the near plane), far beyond rounding, so
+    /// a point that [`Projector::project`] puts in frame never sits in a culled box.
+    pub(crate) fn box_outside(&self, lo: &[f32; 3], hi: &[f32; 3]) -> bool {
+        let a = &self.axes;
+        let (mut z_hi, mut left, mut right, mut top, mut bottom) = (
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+        );
+        for corner in 0..8 {
+            let pick = |k: usize| f64::from(if corner >> k & 1 == 0 { lo[k] } else { hi[k] });
+            let d = [
+                pick(0) - self.centre[0],
+                pick(1) - self.centre[1],
+                pick(2) - self.centre[2],
+            ];
+            let x = a[0][0] * d[0] + a[0][1] * d[1] + a[0][2] * d[2];
+            let y = a[1][0] * d[0] + a[1][1] * d[1] + a[1][2] * d[2];
+            let z = a[2][0] * d[0] + a[2][1] * d[1] + a[2][2] * d[2];
+            z_hi = z_hi.max(z);
+            left = left.max(self.fx * x + self.cx * z);
+            right = right.min(self.fx * x + (self.cx - self.width) * z);
+            top = top.max(self.fy * y + self.cy * z);
+            bottom = bottom.min(self.fy * y + (self.cy - self.height) * z);
+        }
+        if z_hi.is_nan() || z_hi <= self.min_depth_m - 1e-6 {
+            return true;
+        }
+        let margin = 0.01 * z_hi;
+        left < -margin || top < -margin || right > margin || bottom > margin
+    }
+
     /// [`Projector::project`] of a block of points without branches, so that the compiler can
     /// vectorise it: writes each point's packed pixel `u | v << 16` and depth bits (rounded up,
     /// [`depth_bits_up`]) into `out`, or `[outside, 0]` when it is not in frame. Same arithmetic
