@@ -15,7 +15,7 @@ use atoll::atlas::{
     ManifestFormat, Shard, Source, Status,
 };
 use atoll::export::ExportConfig;
-use atoll::io::output::StagedOutput;
+use atoll::io::output::{write_file_atomic, StagedOutput};
 use atoll::measure::MeasureConfig;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -438,10 +438,8 @@ fn measure_island(
         finished_unix_ns: now_ns(),
         summary: row.clone(),
     };
-    write_atomic(
-        &work.join("DONE.json"),
-        &serde_json::to_vec_pretty(&marker)?,
-    )?;
+    let done = serde_json::to_vec_pretty(&marker)?;
+    write_file_atomic(&work.join("DONE.json"), |w| w.write_all(&done))?;
     install(&work, final_dir)?;
     Ok(row)
 }
@@ -483,16 +481,14 @@ fn plan_island(entry: &Entry, source: &Source, final_dir: &Path) -> Result<Islan
     let mut bytes = Vec::new();
     write_esp(&mut bytes, &esp)?;
     let work = partial_dir(final_dir, &entry.slug)?;
-    write_atomic(&work.join("orbit.esp"), &bytes)?;
+    write_file_atomic(&work.join("orbit.esp"), |w| w.write_all(&bytes))?;
     let message = format!(
         "planned only: orbit.esp at {latitude_deg:.5}, {longitude_deg:.5} ({:.0} m across); render it in Google Earth Studio, reconstruct, and list the scene",
         site.extent_m
     );
     let row = IslandRow::bare(&entry.name, &entry.slug, Status::Planned, Some(message));
-    write_atomic(
-        &work.join("PLANNED.json"),
-        &serde_json::to_vec_pretty(&row)?,
-    )?;
+    let planned = serde_json::to_vec_pretty(&row)?;
+    write_file_atomic(&work.join("PLANNED.json"), |w| w.write_all(&planned))?;
     install(&work, final_dir)?;
     Ok(row)
 }
@@ -502,19 +498,9 @@ fn write_failed(final_dir: &Path, message: &str) -> Result<()> {
         .file_name()
         .map_or("island".into(), |n| n.to_string_lossy().into_owned());
     let work = partial_dir(final_dir, &slug)?;
-    write_atomic(&work.join("FAILED.txt"), format!("{message}\n").as_bytes())?;
+    let text = format!("{message}\n");
+    write_file_atomic(&work.join("FAILED.txt"), |w| w.write_all(text.as_bytes()))?;
     install(&work, final_dir)
-}
-
-/// Writes `bytes` to `path` through a temporary file and a rename.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-    let mut f =
-        std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-    f.write_all(bytes)
-        .and_then(|()| f.sync_all())
-        .with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn read_json(path: &Path) -> Result<serde_json::Value> {

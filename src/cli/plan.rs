@@ -6,6 +6,7 @@ use super::UsageError;
 use anyhow::Context;
 use atoll::gazetteer::{Gazetteer, Place};
 use atoll::io::esp::{write_esp, EspProject};
+use atoll::io::output::write_file_atomic;
 use atoll::plan::{plan_orbit, preview::path_geojson, OrbitPlan, PlanConfig, Site};
 use std::path::{Path, PathBuf};
 
@@ -183,13 +184,14 @@ pub fn run(args: PlanArgs, ui: &Ui) -> anyhow::Result<()> {
     if let Some(stem) = args.out.file_stem().and_then(|s| s.to_str()) {
         esp.name = stem.to_string();
     }
-    let file = std::fs::File::create(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
-    write_esp(std::io::BufWriter::new(file), &esp)
+    // Each file is written beside itself and renamed into place: a failed write leaves the
+    // previous file (or none) and no partial one.
+    let mut esp_bytes = Vec::new();
+    write_esp(&mut esp_bytes, &esp)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
-    let text = serde_json::to_string_pretty(&path_geojson(&plan))?;
-    std::fs::write(&geojson_path, text + "\n")
-        .with_context(|| format!("cannot write {}", geojson_path.display()))?;
+    write_file_atomic(&args.out, |w| w.write_all(&esp_bytes))?;
+    let text = serde_json::to_string_pretty(&path_geojson(&plan))? + "\n";
+    write_file_atomic(&geojson_path, |w| w.write_all(text.as_bytes()))?;
     for line in summary(&plan) {
         ui.say(&line);
     }
