@@ -297,7 +297,8 @@ fn blank_masks_explain_that_no_island_was_found() {
         atoll::io::masks::write_mask(file, &blank).unwrap();
     }
     let err = run_fails(&h, &broken, &[], 1);
-    assert!(err.contains("island points"), "{err}");
+    assert!(err.contains("marks any island pixel"), "{err}");
+    assert!(err.contains("masks"), "the masks folder is named: {err}");
 }
 
 #[test]
