@@ -28,6 +28,7 @@ mod frames;
 #[cfg(test)]
 mod frames_tests;
 mod order;
+mod pass2;
 #[cfg(test)]
 mod tests;
 mod zbuffer;

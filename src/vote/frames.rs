@@ -12,16 +12,14 @@
 //! frame). Measured on 10 M points and 150 full-HD frames: see docs/performance.md.
 
 use super::order::spatial_order;
-use super::zbuffer::{Projector, ZBuffer};
+use super::pass2::{pass2, BitMask, Test, OUTSIDE};
+use super::zbuffer::{Projector, Run, ZBuffer};
 use super::{cell_side_px, visibility_growth, FrameStats, VoteConfig, VoteCounts, VoteError};
 use crate::camera::Camera;
 use crate::mask::Mask;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
-
-/// Cache entry of a point outside the frame (no valid pixel packs to it: columns are < 65 535).
-const OUTSIDE: u32 = u32::MAX;
 
 /// Largest image side the packed cache can hold, pixels.
 pub const MAX_SIDE_PX: u32 = 65_534;
@@ -425,16 +423,17 @@ pub(crate) fn vote_frame(
     };
     bits.fill_from(mask);
     let mut tests: Vec<Test<'_>> = zbufs
-        .iter()
+        .iter_mut()
         .zip(tests)
         .zip(counters.iter_mut())
-        .map(|((zbuf, (growth, tolerance_m)), packed)| Test {
-            zbuf,
-            growth,
-            tolerance_m,
-            packed,
-            visible_n: 0,
-            voted_n: 0,
+        .map(|((zbuf, (growth, tolerance_m)), packed)| {
+            zbuf.make_thresholds(growth, tolerance_m);
+            Test {
+                zbuf,
+                packed,
+                visible_n: 0,
+                voted_n: 0,
+            }
         })
         .collect();
     match tests.as_mut_slice() {
@@ -502,6 +501,7 @@ fn pass1_portable<const N: usize>(
     mut zbufs: [&mut ZBuffer; N],
 ) -> usize {
     let mut in_frame = 0usize;
+    let mut runs = [Run::default(); N];
     for (b, (pts, slots)) in points
         .chunks(BLOCK)
         .zip(cache.chunks_mut(BLOCK))
@@ -518,46 +518,17 @@ fn pass1_portable<const N: usize>(
         for &[uv, bits] in slots.iter() {
             if uv != OUTSIDE {
                 let (u, v) = (uv & 0xffff, uv >> 16);
-                for zb in zbufs.iter_mut() {
-                    zb.lower(u, v, bits);
+                for (zb, run) in zbufs.iter_mut().zip(runs.iter_mut()) {
+                    zb.lower(run, u, v, bits);
                 }
                 in_frame += 1;
             }
         }
     }
-    in_frame
-}
-
-/// One configuration's side of pass 2.
-struct Test<'a> {
-    zbuf: &'a ZBuffer,
-    growth: f64,
-    tolerance_m: f64,
-    packed: &'a mut [u32],
-    visible_n: usize,
-    voted_n: usize,
-}
-
-/// Pass 2 of one frame: visibility and votes of every cached point under the `N` tests,
-/// branch-free after the in-frame test (visibility is data-dependent and mispredicts).
-fn pass2<const N: usize>(cache: &[[u32; 2]], mask: &BitMask, mut tests: [&mut Test<'_>; N]) {
-    for (i, &[uv, zb]) in cache.iter().enumerate() {
-        if uv == OUTSIDE {
-            continue;
-        }
-        let (u, v) = (uv & 0xffff, uv >> 16);
-        let z = f64::from(f32::from_bits(zb));
-        let on_island = mask.get(u, v);
-        for t in tests.iter_mut() {
-            let seen = z <= t.zbuf.zmin(u, v) * t.growth + t.tolerance_m;
-            let voted = seen & on_island;
-            t.visible_n += usize::from(seen);
-            t.voted_n += usize::from(voted);
-            if let Some(c) = t.packed.get_mut(i) {
-                *c += u32::from(seen) | (u32::from(voted) << 16);
-            }
-        }
+    for (zb, run) in zbufs.iter_mut().zip(runs.iter_mut()) {
+        zb.flush(run);
     }
+    in_frame
 }
 
 /// Points per culling block.
@@ -594,34 +565,4 @@ fn block_boxes(points: &[[f32; 3]]) -> Vec<BlockBox> {
             b
         })
         .collect()
-}
-
-/// A mask packed one bit a pixel, row-major.
-#[derive(Debug, Default, Clone)]
-struct BitMask {
-    words: Vec<u64>,
-    width: usize,
-}
-
-impl BitMask {
-    fn fill_from(&mut self, mask: &Mask) {
-        let bits = mask.bits();
-        self.width = mask.width() as usize;
-        self.words.clear();
-        self.words.extend(bits.chunks(64).map(|chunk| {
-            chunk
-                .iter()
-                .enumerate()
-                .fold(0u64, |w, (j, &b)| w | (u64::from(b) << j))
-        }));
-    }
-
-    /// The bit of an in-image pixel (false outside).
-    #[inline(always)]
-    fn get(&self, u: u32, v: u32) -> bool {
-        let i = v as usize * self.width + u as usize;
-        self.words
-            .get(i >> 6)
-            .is_some_and(|w| (w >> (i & 63)) & 1 == 1)
-    }
 }

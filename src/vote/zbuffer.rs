@@ -154,14 +154,22 @@ impl Projector {
 /// point always passes its own test; [`EMPTY`] (+∞) marks an empty cell. Half the memory of
 /// `f64` depths, which matters for the random access of a per-pixel buffer at 1920×1080.
 ///
-/// The cell of pixel (u, v) is `(v / side)·cols + u / side`; the divisions are a multiply and a
-/// shift by `ceil(2³² / side)`, exact for `u, v, side < 2¹⁶` (the error term `n·e / 2³²` stays
-/// below `1 / side`), which saves two table loads and their bounds checks per access.
+/// The cell of pixel (u, v) is `(v / side)·cols + u / side`. The scalar paths divide by a
+/// multiply and a shift by `ceil(2³² / side)`, exact for `u < 2¹⁶` (the error term
+/// `u·e / 2³²` stays below `1 / side`). The AVX2 pass 2 has no 64-bit multiply of eight lanes,
+/// so it computes `trunc((u + 0.5) · (1 / side))` in `f32` (`cell_of_f32`), also exact for
+/// `u < 2¹⁶`: `(u + 0.5) / side` is at least `0.5 / side` from an integer, and the two roundings
+/// move it by at most `2¹⁶ / side · 2⁻²³ < 0.008 / side`. The index stays below 2³² (at most
+/// 65 534² cells, [`super::frames::MAX_SIDE_PX`]).
+///
+/// After pass 1, [`ZBuffer::make_thresholds`] turns each cell's minimum into the largest depth
+/// that passes its visibility test, so pass 2 is one integer comparison a point.
 #[derive(Debug, Default)]
 pub(crate) struct ZBuffer {
     cells: Vec<u32>,
-    cols: usize,
+    cols: u32,
     magic: u64,
+    inv_side: f32,
 }
 
 impl Clone for ZBuffer {
@@ -176,37 +184,124 @@ impl ZBuffer {
     /// 2¹⁶) and empties them.
     pub(crate) fn reset(&mut self, width: u32, height: u32, side: u32) {
         let side = side.max(1);
-        self.cols = width.div_ceil(side) as usize;
-        let n = self.cols * height.div_ceil(side) as usize;
+        self.cols = width.div_ceil(side);
+        let n = self.cols as usize * height.div_ceil(side) as usize;
         self.magic = (1u64 << 32).div_ceil(u64::from(side));
+        self.inv_side = 1.0 / side as f32;
         self.cells.clear();
         self.cells.resize(n, EMPTY);
     }
 
-    /// Index of the cell holding pixel (u, v).
+    /// Index of the cell holding pixel (u, v) (`u, v < 2¹⁶`; out of range when the pixel is
+    /// outside the image).
     #[inline(always)]
-    fn index(&self, u: u32, v: u32) -> usize {
-        let col = (u64::from(u) * self.magic) >> 32;
-        let row = (u64::from(v) * self.magic) >> 32;
-        row as usize * self.cols + col as usize
+    fn index(&self, u: u32, v: u32) -> u32 {
+        let col = ((u64::from(u) * self.magic) >> 32) as u32;
+        let row = ((u64::from(v) * self.magic) >> 32) as u32;
+        row.wrapping_mul(self.cols).wrapping_add(col)
     }
 
     /// Lowers the minimum of the cell holding the in-image pixel (u, v) to `bits` (a depth from
-    /// [`depth_bits_up`]).
+    /// [`depth_bits_up`]), through `run`: consecutive points of one cell are reduced in a
+    /// register and written once when the cell changes ([`ZBuffer::flush`] writes the last).
+    ///
+    /// Spatially sorted points arrive in runs of one cell; lowering each in memory chained
+    /// every load to the previous store of the same cell (store forwarding, several cycles a
+    /// point).
     #[inline(always)]
-    pub(crate) fn lower(&mut self, u: u32, v: u32, bits: u32) {
-        let i = self.index(u, v);
-        if let Some(cell) = self.cells.get_mut(i) {
-            *cell = (*cell).min(bits);
+    pub(crate) fn lower(&mut self, run: &mut Run, u: u32, v: u32, bits: u32) {
+        let i = self.index(u, v) as usize;
+        if i == run.cell {
+            run.bits = run.bits.min(bits);
+        } else {
+            self.flush(run);
+            *run = Run { cell: i, bits };
         }
     }
 
-    /// Minimum depth of the cell holding pixel (u, v), metres (infinite when empty).
+    /// Writes the pending minimum of `run` and empties it.
     #[inline(always)]
-    pub(crate) fn zmin(&self, u: u32, v: u32) -> f64 {
+    pub(crate) fn flush(&mut self, run: &mut Run) {
+        if let Some(cell) = self.cells.get_mut(run.cell) {
+            *cell = (*cell).min(run.bits);
+        }
+        *run = Run::default();
+    }
+
+    /// Turns every cell's minimum `zmin` into the bits of the largest `f32` that passes the
+    /// visibility test `z ≤ zmin·growth + tolerance_m` (computed in `f64`). A cached depth is an
+    /// `f32`, so it passes exactly when its bits are at most the cell's: the same test, one
+    /// integer comparison. Empty cells stay +∞ (everything passes).
+    pub(crate) fn make_thresholds(&mut self, growth: f64, tolerance_m: f64) {
+        for c in &mut self.cells {
+            *c = depth_bits_down(f64::from(f32::from_bits(*c)) * growth + tolerance_m);
+        }
+    }
+
+    /// The threshold bits of the cell holding pixel (u, v) after [`ZBuffer::make_thresholds`];
+    /// a pixel outside the image reads some cell (the caller masks it out). Branch-free.
+    #[inline(always)]
+    pub(crate) fn threshold(&self, u: u32, v: u32) -> u32 {
+        let last = self.cells.len().saturating_sub(1);
         self.cells
-            .get(self.index(u, v))
-            .map_or(f64::INFINITY, |&c| f64::from(f32::from_bits(c)))
+            .get((self.index(u, v) as usize).min(last))
+            .copied()
+            .unwrap_or(EMPTY)
+    }
+
+    /// The cells, the cells per row and `1 / side`, for a vectorised lookup that computes
+    /// [`ZBuffer::threshold`]'s index itself.
+    pub(crate) fn layout(&self) -> (&[u32], u32, f32) {
+        (&self.cells, self.cols, self.inv_side)
+    }
+}
+
+/// `trunc((x + 0.5) · inv_side)`: the cell of pixel coordinate `x < 2¹⁶` as the AVX2 pass 2
+/// computes it, see [`ZBuffer`].
+#[cfg(test)]
+fn cell_of_f32(x: u32, inv_side: f32) -> u32 {
+    ((x as f32 + 0.5) * inv_side) as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scalar multiply-shift and the AVX2 `f32` cell of every coordinate below 2¹⁶ agree
+    /// with exact division, for small, odd and large sides.
+    #[test]
+    fn both_cell_divisions_are_exact() {
+        let sides = (1..=70).chain([97, 255, 256, 1000, 4097, 65_533, 65_535, 65_536, 1 << 20]);
+        for side in sides {
+            let mut z = ZBuffer::default();
+            z.reset(1, 1, side);
+            for x in (0..1u32 << 16).step_by(if side > 70 { 1 } else { 3 }) {
+                let magic = ((u64::from(x) * z.magic) >> 32) as u32;
+                assert_eq!(magic, x / side, "multiply-shift, x {x}, side {side}");
+                assert_eq!(
+                    cell_of_f32(x, z.inv_side),
+                    x / side,
+                    "f32, x {x}, side {side}"
+                );
+            }
+        }
+    }
+}
+
+/// The pending minimum of consecutive points in one z-buffer cell, see [`ZBuffer::lower`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Run {
+    cell: usize,
+    bits: u32,
+}
+
+impl Default for Run {
+    /// No cell.
+    fn default() -> Run {
+        Run {
+            cell: usize::MAX,
+            bits: EMPTY,
+        }
     }
 }
 
@@ -216,4 +311,12 @@ pub(crate) fn depth_bits_up(z: f64) -> u32 {
     let d = z as f32;
     // Branch-free; no overflow: only a NaN has the bit pattern u32::MAX, and NaN < z is false.
     d.to_bits() + u32::from(f64::from(d) < z)
+}
+
+/// Bit pattern of the largest `f32` ≤ the non-negative threshold `t` (+∞ stays +∞).
+#[inline(always)]
+pub(crate) fn depth_bits_down(t: f64) -> u32 {
+    let d = t as f32;
+    // Rounded up past `t` (never at 0, as `t ≥ 0`): the float below it.
+    d.to_bits() - u32::from(f64::from(d) > t)
 }
