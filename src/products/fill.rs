@@ -4,7 +4,7 @@
 
 use crate::raster::GridSpec;
 use rayon::prelude::*;
-use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+use spade::{DelaunayTriangulation, HasPosition, HierarchyHintGenerator, Point2, Triangulation};
 
 /// Values known at one occupied cell.
 #[derive(Debug, Clone, Copy)]
@@ -43,7 +43,10 @@ pub(crate) fn natural_neighbour(
     if sites.is_empty() {
         return None;
     }
-    let tri: DelaunayTriangulation<Site> = DelaunayTriangulation::bulk_load(sites).ok()?;
+    // A hierarchy of coarser triangulations locates each query in O(log n); the default
+    // last-used-vertex hint is shared by the threads, so parallel queries walked far.
+    let tri: DelaunayTriangulation<Site, (), (), (), HierarchyHintGenerator<f64>> =
+        DelaunayTriangulation::bulk_load(sites).ok()?;
     let out = gaps
         .par_iter()
         .map_init(
