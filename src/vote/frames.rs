@@ -410,10 +410,23 @@ pub(crate) fn vote_frame(
         });
     }
     cache.resize(points.len(), [OUTSIDE, 0]);
-    let in_frame = match zbufs.as_mut_slice() {
-        [a] => pass1(&proj, points, boxes, cache, [a]),
-        [a, b] => pass1(&proj, points, boxes, cache, [a, b]),
-        many => {
+    // A cell's minimum is the minimum of its pixels' minima: with a per-pixel buffer among
+    // several (the paper's pass beside atoll's), the points are lowered into that one only and
+    // the coarser buffers are reduced from it, one pass over the pixels instead of the points.
+    let fine = zbufs.iter().position(|zb| zb.side() == 1);
+    let in_frame = match (fine, zbufs.as_mut_slice()) {
+        (_, [a]) => pass1(&proj, points, boxes, cache, [a]),
+        (Some(f), many) => {
+            let mut fine = std::mem::take(&mut many[f]);
+            let n = pass1(&proj, points, boxes, cache, [&mut fine]);
+            for zb in many.iter_mut() {
+                zb.lower_from_pixels(&fine);
+            }
+            many[f] = fine;
+            n
+        }
+        (None, [a, b]) => pass1(&proj, points, boxes, cache, [a, b]),
+        (None, many) => {
             let mut n = 0;
             for zb in many {
                 n = pass1(&proj, points, boxes, cache, [zb]);

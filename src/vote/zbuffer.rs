@@ -170,6 +170,8 @@ pub(crate) struct ZBuffer {
     cols: u32,
     magic: u64,
     inv_side: f32,
+    side: u32,
+    width: u32,
 }
 
 impl Clone for ZBuffer {
@@ -188,6 +190,7 @@ impl ZBuffer {
         let n = self.cols as usize * height.div_ceil(side) as usize;
         self.magic = (1u64 << 32).div_ceil(u64::from(side));
         self.inv_side = 1.0 / side as f32;
+        (self.side, self.width) = (side, width);
         self.cells.clear();
         self.cells.resize(n, EMPTY);
     }
@@ -228,6 +231,30 @@ impl ZBuffer {
         *run = Run::default();
     }
 
+    /// Cell side, pixels (0 before the first [`ZBuffer::reset`]).
+    pub(crate) fn side(&self) -> u32 {
+        self.side
+    }
+
+    /// Lowers every cell to the minimum of its pixels in `fine`, a per-pixel buffer (side 1)
+    /// of the same image: the same minima as lowering every point into both. Does nothing when
+    /// `fine` is not per-pixel, is of another width or `self` is empty (so `fine` itself, taken
+    /// out of its slot, may be passed).
+    pub(crate) fn lower_from_pixels(&mut self, fine: &ZBuffer) {
+        let (w, s) = (fine.width as usize, self.side as usize);
+        if self.cells.is_empty() || fine.side != 1 || fine.width != self.width || w == 0 {
+            return;
+        }
+        let cols = self.cols as usize;
+        for (v, row) in fine.cells.chunks_exact(w).enumerate() {
+            let coarse = self.cells.chunks_exact_mut(cols).nth(v / s);
+            for (cell, pixels) in coarse.into_iter().flatten().zip(row.chunks(s)) {
+                let m = pixels.iter().copied().fold(EMPTY, u32::min);
+                *cell = (*cell).min(m);
+            }
+        }
+    }
+
     /// Turns every cell's minimum `zmin` into the bits of the largest `f32` that passes the
     /// visibility test `z ≤ zmin·growth + tolerance_m` (computed in `f64`). A cached depth is an
     /// `f32`, so it passes exactly when its bits are at most the cell's: the same test, one
@@ -266,6 +293,39 @@ fn cell_of_f32(x: u32, inv_side: f32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A coarse buffer reduced from a per-pixel one holds the minima of lowering every point
+    /// into it directly, for image sizes that are not multiples of the side.
+    #[test]
+    fn coarse_minima_from_pixels_match_direct_lowering() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..30 {
+            let (w, h) = (rng.gen_range(1..90u32), rng.gen_range(1..70u32));
+            let side = rng.gen_range(1..12u32);
+            let pts: Vec<(u32, u32, u32)> = (0..rng.gen_range(0..3000))
+                .map(|_| {
+                    let d = depth_bits_up(rng.gen_range(0.1..100.0));
+                    (rng.gen_range(0..w), rng.gen_range(0..h), d)
+                })
+                .collect();
+            let lowered = |side: u32| {
+                let mut z = ZBuffer::default();
+                z.reset(w, h, side);
+                let mut run = Run::default();
+                for &(u, v, d) in &pts {
+                    z.lower(&mut run, u, v, d);
+                }
+                z.flush(&mut run);
+                z
+            };
+            let (fine, direct) = (lowered(1), lowered(side));
+            let mut derived = ZBuffer::default();
+            derived.reset(w, h, side);
+            derived.lower_from_pixels(&fine);
+            assert_eq!(derived.cells, direct.cells, "{w}x{h}, side {side}");
+        }
+    }
 
     /// The scalar multiply-shift and the AVX2 `f32` cell of every coordinate below 2¹⁶ agree
     /// with exact division, for small, odd and large sides.
