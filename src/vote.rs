@@ -458,13 +458,24 @@ fn auto_cell_px(
     points_per_cell: f64,
 ) -> u32 {
     const SAMPLE: usize = 1 << 16;
+    const BATCH: usize = 256;
     let stride = points.len().div_ceil(SAMPLE).max(1);
-    let (sampled, hits) = points
-        .iter()
-        .step_by(stride)
-        .fold((0usize, 0usize), |(s, h), p| {
-            (s + 1, h + usize::from(proj.project(p).is_some()))
-        });
+    // The sample is projected in batches by the branch-free `project_block` (the same
+    // decisions as `project`, two to four points an instruction).
+    let (mut sampled, mut hits) = (0usize, 0usize);
+    let mut batch = [[0f32; 3]; BATCH];
+    let mut out = [[0u32; 2]; BATCH];
+    let mut picks = points.iter().step_by(stride).peekable();
+    while picks.peek().is_some() {
+        let n = batch
+            .iter_mut()
+            .zip(&mut picks)
+            .map(|(b, p)| *b = *p)
+            .count();
+        proj.project_block(&batch[..n], &mut out[..n], u32::MAX);
+        sampled += n;
+        hits += out[..n].iter().filter(|o| o[0] != u32::MAX).count();
+    }
     let pixels = f64::from(width) * f64::from(height);
     if hits == 0 || sampled == 0 || pixels == 0.0 {
         return MAX_CELL_PX;

@@ -162,3 +162,24 @@ fn culled_boxes_hold_no_point_in_frame() {
     }
     assert!(culled > 50 && kept > 50, "culled {culled}, kept {kept}");
 }
+
+#[test]
+fn block_projection_matches_scalar_projection() {
+    use super::zbuffer::{depth_bits_up, Projector};
+    let mut rng = ChaCha8Rng::seed_from_u64(25);
+    for _ in 0..50 {
+        let cam = random_camera(&mut rng, 160, 120);
+        let proj = Projector::new(&cam, 0.1);
+        let mut points = random_cloud(&mut rng, 1000);
+        points[3] = [f32::NAN, 0.0, 0.0];
+        points[7] = [f32::INFINITY, 1.0, 2.0];
+        let mut out = vec![[0u32; 2]; points.len()];
+        proj.project_block(&points, &mut out, u32::MAX);
+        for (p, o) in points.iter().zip(&out) {
+            let want = proj
+                .project(p)
+                .map_or([u32::MAX, 0], |(u, v, z)| [u | v << 16, depth_bits_up(z)]);
+            assert_eq!(*o, want, "{p:?}");
+        }
+    }
+}

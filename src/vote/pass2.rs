@@ -37,11 +37,17 @@ impl BitMask {
         self.width = mask.width();
         self.pixels = u32::try_from(bits.len()).unwrap_or(u32::MAX);
         self.words.clear();
+        // Eight flags (bytes of 0 or 1) become eight bits with one multiply: the product
+        // gathers byte i's low bit into bit 56 + i.
         self.words.extend(bits.chunks(32).map(|chunk| {
-            chunk
-                .iter()
-                .enumerate()
-                .fold(0u32, |w, (j, &b)| w | (u32::from(b) << j))
+            chunk.chunks(8).enumerate().fold(0u32, |w, (g, eight)| {
+                let mut bytes = [0u8; 8];
+                for (b, &flag) in bytes.iter_mut().zip(eight) {
+                    *b = u8::from(flag);
+                }
+                let packed = u64::from_le_bytes(bytes).wrapping_mul(0x0102_0408_1020_4080) >> 56;
+                w | (packed as u32) << (8 * g)
+            })
         }));
     }
 
@@ -219,6 +225,28 @@ mod tests {
     use crate::vote::zbuffer::depth_bits_up;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// The packed bits are the mask's, for widths that do not divide into words.
+    #[test]
+    fn packs_every_pixel() {
+        let mut rng = ChaCha8Rng::seed_from_u64(32);
+        for _ in 0..20 {
+            let (w, h) = (rng.gen_range(1..100u32), rng.gen_range(1..40u32));
+            let bits: Vec<bool> = (0..w * h).map(|_| rng.gen_bool(0.5)).collect();
+            let mask = Mask::new(w, h, bits).unwrap();
+            let mut packed = BitMask::default();
+            packed.fill_from(&mask);
+            for v in 0..h {
+                for u in 0..w {
+                    assert_eq!(
+                        packed.bit(u, v) == 1,
+                        mask.get(u, v),
+                        "({u}, {v}) of {w}x{h}"
+                    );
+                }
+            }
+        }
+    }
 
     /// Random caches, masks and z-buffers of several cell sides: the AVX2 path and the scalar
     /// path give the same counters and totals.

@@ -52,7 +52,7 @@ impl Projector {
 
     /// Pixel column, row and depth (metres along the optical axis) of a world point, or `None`
     /// when it is not deeper than `min_depth_m` or falls outside the image (NaN never passes).
-    #[inline(always)]
+    #[cfg(test)]
     pub(crate) fn project(&self, p: &[f32; 3]) -> Option<(u32, u32, f64)> {
         let d = [
             f64::from(p[0]) - self.centre[0],
@@ -247,8 +247,24 @@ impl ZBuffer {
         }
         let cols = self.cols as usize;
         for (v, row) in fine.cells.chunks_exact(w).enumerate() {
-            let coarse = self.cells.chunks_exact_mut(cols).nth(v / s);
-            for (cell, pixels) in coarse.into_iter().flatten().zip(row.chunks(s)) {
+            let coarse = self
+                .cells
+                .chunks_exact_mut(cols)
+                .nth(v / s)
+                .unwrap_or_default();
+            if s == 2 {
+                // The common side, in pairs the compiler vectorises.
+                for (cell, pair) in coarse.iter_mut().zip(row.chunks_exact(2)) {
+                    *cell = (*cell).min(pair[0]).min(pair[1]);
+                }
+                if let (Some(cell), [.., last]) = (coarse.get_mut(w / 2), row) {
+                    if w % 2 == 1 {
+                        *cell = (*cell).min(*last);
+                    }
+                }
+                continue;
+            }
+            for (cell, pixels) in coarse.iter_mut().zip(row.chunks(s)) {
                 let m = pixels.iter().copied().fold(EMPTY, u32::min);
                 *cell = (*cell).min(m);
             }
@@ -302,7 +318,11 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         for _ in 0..30 {
             let (w, h) = (rng.gen_range(1..90u32), rng.gen_range(1..70u32));
-            let side = rng.gen_range(1..12u32);
+            let side = if rng.gen_bool(0.3) {
+                2
+            } else {
+                rng.gen_range(1..12u32)
+            };
             let pts: Vec<(u32, u32, u32)> = (0..rng.gen_range(0..3000))
                 .map(|_| {
                     let d = depth_bits_up(rng.gen_range(0.1..100.0));
