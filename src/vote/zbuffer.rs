@@ -123,25 +123,45 @@ impl Projector {
     /// and same results as `project` (a NaN fails every comparison, as there).
     #[inline(always)]
     pub(crate) fn project_block(&self, points: &[[f32; 3]], out: &mut [[u32; 2]], outside: u32) {
+        // Two stages over 128 points: camera coordinates first (12 constants live), then
+        // pixels and depths (7 constants). In one loop the 19 constants did not fit the 16
+        // vector registers and spilled: measured 0.4 s of 8.9 s on 10 M points × 150 frames.
+        const STAGE: usize = 128;
         let a = &self.axes;
-        for (p, o) in points.iter().zip(out.iter_mut()) {
-            let d0 = f64::from(p[0]) - self.centre[0];
-            let d1 = f64::from(p[1]) - self.centre[1];
-            let d2 = f64::from(p[2]) - self.centre[2];
-            let z = a[2][0] * d0 + a[2][1] * d1 + a[2][2] * d2;
-            let x = a[0][0] * d0 + a[0][1] * d1 + a[0][2] * d2;
-            let y = a[1][0] * d0 + a[1][1] * d1 + a[1][2] * d2;
-            let u = self.fx * x / z + self.cx;
-            let v = self.fy * y / z + self.cy;
-            let inside = (z > self.min_depth_m)
-                & (u >= 0.0)
-                & (u < self.width)
-                & (v >= 0.0)
-                & (v < self.height);
-            // In range when inside (0 ≤ u < width < 2¹⁶); the cast saturates otherwise.
-            let packed = (u as u32) | ((v as u32) << 16);
-            let bits = depth_bits_up(z);
-            *o = if inside { [packed, bits] } else { [outside, 0] };
+        let mut xyz = [[0f64; STAGE]; 3];
+        for (points, out) in points.chunks(STAGE).zip(out.chunks_mut(STAGE)) {
+            let [xs, ys, zs] = &mut xyz;
+            for (((p, x), y), z) in points
+                .iter()
+                .zip(xs.iter_mut())
+                .zip(ys.iter_mut())
+                .zip(zs.iter_mut())
+            {
+                let d0 = f64::from(p[0]) - self.centre[0];
+                let d1 = f64::from(p[1]) - self.centre[1];
+                let d2 = f64::from(p[2]) - self.centre[2];
+                *z = a[2][0] * d0 + a[2][1] * d1 + a[2][2] * d2;
+                *x = a[0][0] * d0 + a[0][1] * d1 + a[0][2] * d2;
+                *y = a[1][0] * d0 + a[1][1] * d1 + a[1][2] * d2;
+            }
+            for (((o, &x), &y), &z) in out.iter_mut().zip(xs.iter()).zip(ys.iter()).zip(zs.iter()) {
+                let u = self.fx * x / z + self.cx;
+                let v = self.fy * y / z + self.cy;
+                let inside = (z > self.min_depth_m)
+                    & (u >= 0.0)
+                    & (u < self.width)
+                    & (v >= 0.0)
+                    & (v < self.height);
+                // Out-of-frame lanes convert 0 instead (and are dropped below), so every conversion
+                // is of a value in 0 ≤ x < 2¹⁶ and needs no saturation.
+                let (u, v) = if inside { (u, v) } else { (0.0, 0.0) };
+                // SAFETY: `u` and `v` are finite and in 0 ≤ x < side ≤ u32::MAX (inside the image
+                // of u32 sides, or the 0 just chosen), so they truncate to a representable `u32`.
+                let packed =
+                    unsafe { u.to_int_unchecked::<u32>() | (v.to_int_unchecked::<u32>() << 16) };
+                let bits = depth_bits_up(z);
+                *o = if inside { [packed, bits] } else { [outside, 0] };
+            }
         }
     }
 }
