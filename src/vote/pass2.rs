@@ -162,6 +162,11 @@ unsafe fn pass2_avx2<const N: usize>(
                 0b11_01_11_01,
             >(a, b)));
         let inside = _mm256_andnot_si256(_mm256_cmpeq_epi32(uv, outside), one);
+        if _mm256_testz_si256(inside, inside) == 1 {
+            // Eight points out of frame (a quarter of a typical orbit frame's, in runs, as
+            // the points are spatially sorted): nothing to count.
+            continue;
+        }
         let u = _mm256_and_si256(uv, low16);
         let v = _mm256_srli_epi32::<16>(uv);
         // Mask bit: word p >> 5, bit p & 31, of pixel p = v·width + u.
