@@ -264,9 +264,10 @@ mod tests {
             let mut mask = BitMask::default();
             mask.fill_from(&Mask::new(w, h, bits).unwrap());
             let n = rng.gen_range(0..2000);
+            // Scattered points out of frame, and stretches of them (whole groups of eight).
             let cache: Vec<[u32; 2]> = (0..n)
-                .map(|_| {
-                    if rng.gen_bool(0.2) {
+                .map(|i| {
+                    if (i / 16) % 3 == 0 || rng.gen_bool(0.2) {
                         [OUTSIDE, 0]
                     } else {
                         let (u, v) = (rng.gen_range(0..w), rng.gen_range(0..h));
