@@ -26,7 +26,7 @@ mod accuracy_tests;
 mod testkit;
 
 pub use density::DensityGrid;
-pub use paper::{paper_area, PaperArea, PaperAreaConfig};
+pub use paper::{paper_area, paper_area_with_spacing, PaperArea, PaperAreaConfig};
 pub use robust::{robust_area, AreaConfig, RobustArea};
 pub use spacing::mean_nn_spacing_m;
 

@@ -11,7 +11,8 @@
 
 use crate::align::{align, AlignConfig, AlignError, Alignment};
 use crate::area::{
-    paper_area, robust_area, AreaConfig, AreaError, PaperArea, PaperAreaConfig, RobustArea,
+    paper_area, paper_area_with_spacing, robust_area, AreaConfig, AreaError, PaperArea,
+    PaperAreaConfig, RobustArea,
 };
 use crate::camera::{Camera, Intrinsics, Pose};
 use crate::cloud::PointCloud;
@@ -389,7 +390,8 @@ pub fn measure(
     let paper_xy = xy(&island_paper);
     let paper = paper_area(&paper_xy, &config.paper_area)?;
     let robust = robust_area(&island_xy, &config.area)?;
-    let paper_grid_on_robust_votes = paper_area(&island_xy, &config.paper_area).ok();
+    let paper_grid_on_robust_votes =
+        paper_area_with_spacing(&island_xy, Some(robust.mean_spacing_m), &config.paper_area).ok();
     let area_s = t2.elapsed().as_secs_f64();
 
     Ok(Measurement {

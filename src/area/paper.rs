@@ -62,6 +62,27 @@ const MAX_CELLS_PER_AXIS: f64 = 4_294_967_295.0;
 /// assert_eq!(a.area_m2, 100.0);
 /// ```
 pub fn paper_area(points: &[[f64; 2]], config: &PaperAreaConfig) -> Result<PaperArea, AreaError> {
+    paper_area_with_spacing(points, None, config)
+}
+
+/// [`paper_area`] with the points' mean nearest-neighbour spacing, metres, already known
+/// (`Some`, e.g. from [`robust_area`](super::robust_area) of the same points, which saves the
+/// nearest-neighbour search), or computed here (`None`).
+///
+/// ```
+/// use atoll::area::{mean_nn_spacing_m, paper_area, paper_area_with_spacing, PaperAreaConfig};
+/// // A 10 × 10 lattice with 1 m spacing, ENU metres.
+/// let pts: Vec<[f64; 2]> =
+///     (0..100).map(|i| [f64::from(i % 10), f64::from(i / 10)]).collect();
+/// let cfg = PaperAreaConfig::default();
+/// let known = paper_area_with_spacing(&pts, mean_nn_spacing_m(&pts), &cfg).unwrap();
+/// assert_eq!(known, paper_area(&pts, &cfg).unwrap());
+/// ```
+pub fn paper_area_with_spacing(
+    points: &[[f64; 2]],
+    mean_spacing_m: Option<f64>,
+    config: &PaperAreaConfig,
+) -> Result<PaperArea, AreaError> {
     if !(config.spacing_factor.is_finite() && config.spacing_factor > 0.0) {
         return Err(AreaError::InvalidConfig(format!(
             "spacing_factor must be a positive number, got {}",
@@ -75,7 +96,9 @@ pub fn paper_area(points: &[[f64; 2]], config: &PaperAreaConfig) -> Result<Paper
         )));
     }
     let extent = checked_extent(points)?;
-    let mean_spacing_m = mean_nn_spacing_m(points).unwrap_or(0.0);
+    let mean_spacing_m = mean_spacing_m
+        .or_else(|| mean_nn_spacing_m(points))
+        .unwrap_or(0.0);
     let cell_size_m = (config.spacing_factor * mean_spacing_m).max(config.min_cell_size_m);
     if cell_size_m <= 0.0 {
         return Err(AreaError::ZeroSpacing {
