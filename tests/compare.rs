@@ -9,12 +9,11 @@ use atoll::crs::Crs;
 use atoll::geodesy::{Geodetic, LocalFrame};
 use atoll::io::coastline_geojson::lonlat_polygon_to_enu;
 use atoll::io::outline::read_outline_file;
-use common::{read_json, repo_root, Harness};
+use common::{external, read_json, repo_root, Harness};
 use geo::{Centroid, LineString, MultiPolygon, Polygon};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
-use std::process::Command;
 
 const NY_PRJ: &str = r#"PROJCS["NAD_1983_StatePlane_New_York_Long_Island_FIPS_3104_Feet",GEOGCS["GCS_North_American_1983",DATUM["D_North_American_1983",SPHEROID["GRS_1980",6378137.0,298.257222101]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]],PROJECTION["Lambert_Conformal_Conic"],PARAMETER["False_Easting",984250.0],PARAMETER["False_Northing",0.0],PARAMETER["Central_Meridian",-74.0],PARAMETER["Standard_Parallel_1",40.66666666666666],PARAMETER["Standard_Parallel_2",41.03333333333333],PARAMETER["Latitude_Of_Origin",40.16666666666666],UNIT["Foot_US",0.3048006096012192]]"#;
 
@@ -187,20 +186,9 @@ fn run_folder_result_is_shifted_and_measured() {
 /// Runs a Python check; `None` (with a note) when python3 or its modules are missing, unless
 /// `ATOLL_REQUIRE_TOOLS=1`.
 fn python(script: &Path, arg: &Path) -> Option<serde_json::Value> {
-    let require = std::env::var("ATOLL_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
-    match Command::new("python3").arg(script).arg(arg).output() {
-        Ok(o) if o.status.success() => Some(serde_json::from_slice(&o.stdout).unwrap()),
-        Ok(o) if !require && String::from_utf8_lossy(&o.stderr).contains("ModuleNotFoundError") => {
-            eprintln!("note: shapely/pyproj missing (pip install shapely pyproj); independent check skipped");
-            None
-        }
-        Ok(o) => panic!("python3 failed: {}", String::from_utf8_lossy(&o.stderr)),
-        Err(e) => {
-            assert!(!require, "python3 is required here: {e}");
-            eprintln!("note: python3 not installed; independent check skipped");
-            None
-        }
-    }
+    let args = [script.to_str().unwrap(), arg.to_str().unwrap()];
+    let text = external("python3", &args, "PyPI shapely and pyproj")?;
+    Some(serde_json::from_str(&text).unwrap())
 }
 
 #[test]

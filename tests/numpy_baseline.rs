@@ -8,27 +8,7 @@
 
 mod common;
 
-use common::{read_json, repo_root, Harness};
-use std::process::Command;
-
-/// Runs `tool ARGS` and returns its stdout; `None` (with a note) when the tool or a Python
-/// module is missing, unless `ATOLL_REQUIRE_TOOLS=1`.
-fn external(tool: &str, args: &[&str], install: &str) -> Option<String> {
-    let require = std::env::var("ATOLL_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
-    match Command::new(tool).args(args).output() {
-        Ok(o) if o.status.success() => Some(String::from_utf8_lossy(&o.stdout).into_owned()),
-        Ok(o) if !require && String::from_utf8_lossy(&o.stderr).contains("ModuleNotFoundError") => {
-            eprintln!("note: {install} missing; numpy baseline check skipped");
-            None
-        }
-        Ok(o) => panic!("{tool} failed: {}", String::from_utf8_lossy(&o.stderr)),
-        Err(e) => {
-            assert!(!require, "{tool} is required here ({install}): {e}");
-            eprintln!("note: {tool} not installed ({install}); numpy baseline check skipped");
-            None
-        }
-    }
-}
+use common::{external, read_json, repo_root, Harness};
 
 /// Relative difference of `a` from `b`.
 fn rel(a: f64, b: f64) -> f64 {

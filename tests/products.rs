@@ -7,10 +7,9 @@ mod common;
 use atoll::coastline::check_valid;
 use atoll::geodesy::{Geodetic, LocalFrame};
 use atoll::io::coastline_geojson::lonlat_polygon_to_enu;
-use common::{read_json, repo_root, Harness};
+use common::{external, read_json, repo_root, Harness};
 use geo::{Area, BooleanOps, MultiPolygon, Polygon, Winding};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 /// A clean, beach-shored Liberty Island scene and its products, made once per test run.
@@ -190,25 +189,6 @@ fn no_products_writes_only_the_report() {
     .success();
     assert_eq!(common::files_below(&out), vec!["report.json".to_string()]);
     assert!(read_json(&out.join("report.json"))["products"].is_null());
-}
-
-/// Runs an independent checker, or returns `None` (with a note) when it is not installed.
-/// With `ATOLL_REQUIRE_TOOLS=1` (set by `.ci/run`) a missing tool fails the test instead.
-fn external(tool: &str, args: &[&str], install: &str) -> Option<String> {
-    let require = std::env::var("ATOLL_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
-    match Command::new(tool).args(args).output() {
-        Ok(o) if o.status.success() => Some(String::from_utf8_lossy(&o.stdout).into_owned()),
-        Ok(o) if !require && String::from_utf8_lossy(&o.stderr).contains("ModuleNotFoundError") => {
-            eprintln!("note: {install} missing; independent check skipped");
-            None
-        }
-        Ok(o) => panic!("{tool} failed: {}", String::from_utf8_lossy(&o.stderr)),
-        Err(e) => {
-            assert!(!require, "{tool} is required here ({install}): {e}");
-            eprintln!("note: {tool} not installed ({install}); independent check skipped");
-            None
-        }
-    }
 }
 
 fn gdal(tool: &str, args: &[&str]) -> Option<String> {

@@ -115,3 +115,24 @@ pub const SMALL_SCENE: [&str; 8] = [
     "--keep",
     "0.2",
 ];
+
+/// Runs an independent tool (`gdalinfo`, a Python script) and returns its stdout; `None`, with
+/// a note naming what to install (`install`), when the tool or a Python module it imports is
+/// missing. With `ATOLL_REQUIRE_TOOLS=1` (set by `.ci/run`) a missing tool fails the test instead.
+/// A tool that runs and fails always fails the test.
+pub fn external(tool: &str, args: &[&str], install: &str) -> Option<String> {
+    let require = std::env::var("ATOLL_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
+    match Command::new(tool).args(args).output() {
+        Ok(o) if o.status.success() => Some(String::from_utf8_lossy(&o.stdout).into_owned()),
+        Ok(o) if !require && String::from_utf8_lossy(&o.stderr).contains("ModuleNotFoundError") => {
+            eprintln!("note: {install} missing; check skipped");
+            None
+        }
+        Ok(o) => panic!("{tool} failed: {}", String::from_utf8_lossy(&o.stderr)),
+        Err(e) => {
+            assert!(!require, "{tool} is required here ({install}): {e}");
+            eprintln!("note: {tool} not installed ({install}); check skipped");
+            None
+        }
+    }
+}
