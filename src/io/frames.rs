@@ -1,9 +1,9 @@
 //! Rendered frames (PNG or JPEG, one file per frame, in natural name order) read with the
 //! `image` crate and resampled to a model's input size.
 
+use super::masks::natural_cmp;
 use image::imageops::FilterType;
 use image::RgbImage;
-use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
 
 /// File extensions taken as frames (case-insensitive).
@@ -76,37 +76,6 @@ pub struct FrameTensor {
     pub rgb: Vec<[u8; 3]>,
 }
 
-/// Natural order of names: runs of digits compare as numbers (`f2` before `f10`).
-fn natural_order(a: &str, b: &str) -> Ordering {
-    fn runs(s: &str) -> Vec<(bool, &str)> {
-        let mut out = Vec::new();
-        let mut start = 0;
-        let bytes = s.as_bytes();
-        for i in 1..=bytes.len() {
-            let boundary =
-                i == bytes.len() || bytes[i].is_ascii_digit() != bytes[i - 1].is_ascii_digit();
-            if boundary {
-                out.push((bytes[start].is_ascii_digit(), &s[start..i]));
-                start = i;
-            }
-        }
-        out
-    }
-    let (ra, rb) = (runs(a), runs(b));
-    for ((da, xa), (db, xb)) in ra.iter().zip(&rb) {
-        let ord = if *da && *db {
-            let (ta, tb) = (xa.trim_start_matches('0'), xb.trim_start_matches('0'));
-            ta.len().cmp(&tb.len()).then_with(|| ta.cmp(tb))
-        } else {
-            xa.cmp(xb)
-        };
-        if ord != Ordering::Equal {
-            return ord;
-        }
-    }
-    ra.len().cmp(&rb.len()).then_with(|| a.cmp(b))
-}
-
 /// The frame files of `dir` in natural name order (`frame_2` before `frame_10`).
 ///
 /// ```
@@ -138,7 +107,7 @@ pub fn list_frames(dir: &Path) -> Result<Vec<PathBuf>, FrameError> {
     }
     frames.sort_by(|a, b| {
         let name = |p: &PathBuf| p.file_name().map(|n| n.to_string_lossy().into_owned());
-        natural_order(&name(a).unwrap_or_default(), &name(b).unwrap_or_default())
+        natural_cmp(&name(a).unwrap_or_default(), &name(b).unwrap_or_default())
     });
     Ok(frames)
 }
@@ -234,7 +203,7 @@ mod tests {
     #[test]
     fn natural_order_sorts_numbers_as_numbers() {
         let mut names = vec!["f10.png", "f2.png", "f1.png", "a.png", "f02.png", "f_1.png"];
-        names.sort_by(|a, b| natural_order(a, b));
+        names.sort_by(|a, b| natural_cmp(a, b));
         assert_eq!(
             names,
             ["a.png", "f1.png", "f02.png", "f2.png", "f10.png", "f_1.png"]
@@ -245,7 +214,7 @@ mod tests {
             .collect();
         let mut plain = padded.clone();
         plain.sort();
-        padded.sort_by(|a, b| natural_order(a, b));
+        padded.sort_by(|a, b| natural_cmp(a, b));
         assert_eq!(padded, plain);
     }
 

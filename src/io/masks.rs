@@ -231,8 +231,9 @@ pub fn write_mask<W: Write>(w: W, mask: &Mask) -> Result<(), MaskError> {
 }
 
 /// Natural order of two file names: digit runs compare by value (`frame_2` < `frame_10`),
-/// the rest byte by byte; names equal by value fall back to plain order.
-fn natural_cmp(a: &str, b: &str) -> Ordering {
+/// the rest byte by byte; names equal by value fall back to plain order. Frames
+/// ([`super::frames`]) and masks are listed in this one order, so that they pair up.
+pub(crate) fn natural_cmp(a: &str, b: &str) -> Ordering {
     let (mut x, mut y) = (a.as_bytes(), b.as_bytes());
     loop {
         match (x.first(), y.first()) {
