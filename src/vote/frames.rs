@@ -1,15 +1,18 @@
 //! Voting over a whole orbit: frames in parallel, and several configurations fed by one
 //! projection of the cloud.
 //!
-//! [`VoteCounts::add_frame`](super::VoteCounts::add_frame) parallelises one frame over chunks of
-//! points; its z-buffer is shared, so pass 1 lowers cell minima with atomic read-modify-writes,
-//! and a second configuration (the paper's pass) projects the whole cloud again. Here each
-//! worker takes whole frames instead: it owns its z-buffers and counters, so pass 1 is plain
-//! loads and stores, the projection of pass 1 is cached (packed pixel and depth, 8 bytes a
-//! point) for pass 2, every configuration shares it, and each worker decodes its own masks
-//! while the others vote. The workers' counters are summed at the end (saturating addition is
-//! associative for non-negative counts, so the result does not depend on which worker took which
-//! frame). Measured on 10 M points and 150 full-HD frames: see docs/performance.md.
+//! Each worker takes whole frames: it owns its z-buffers and counters, so pass 1 is plain loads
+//! and stores, and it decodes its own masks while the others vote. The cloud is put in Z-order
+//! first, so consecutive points project close together and blocks of them out of frame are
+//! skipped whole. Pass 1 projects every point once and caches its pixel and depth (8 bytes a
+//! point); with a per-pixel z-buffer among the configurations (the paper's pass) only that one
+//! is lowered point by point and the coarser ones are reduced from its pixels. Each cell's
+//! minimum then becomes a threshold, and pass 2 ([`super::pass2`]) tests every cached point
+//! against each configuration's threshold. The workers' counters are summed at the end
+//! (saturating addition is associative for non-negative counts, so the result does not depend on
+//! which worker took which frame). [`VoteCounts::add_frame`](super::VoteCounts::add_frame) runs
+//! the same per-frame code for one frame. Measured on 10 M points and 150 full-HD frames: see
+//! docs/performance.md.
 
 use super::order::spatial_order;
 use super::pass2::{pass2, BitMask, Test, OUTSIDE};
