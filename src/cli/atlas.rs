@@ -15,7 +15,7 @@ use atoll::atlas::{
     ManifestFormat, Shard, Source, Status,
 };
 use atoll::export::ExportConfig;
-use atoll::io::output::{write_file_atomic, StagedOutput};
+use atoll::io::output::{write_file_atomic, StagedFolder, StagedOutput};
 use atoll::measure::MeasureConfig;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -351,27 +351,6 @@ fn remove_partials(islands: &Path, slug: &str) {
     }
 }
 
-/// Replaces `final_dir` with the fully written `work` folder.
-fn install(work: &Path, final_dir: &Path) -> Result<()> {
-    if final_dir.exists() {
-        std::fs::remove_dir_all(final_dir)
-            .with_context(|| format!("cannot replace {}", final_dir.display()))?;
-    }
-    std::fs::rename(work, final_dir)
-        .with_context(|| format!("cannot move {} into place", final_dir.display()))
-}
-
-/// A fresh partial folder next to the island's final folder.
-fn partial_dir(final_dir: &Path, slug: &str) -> Result<PathBuf> {
-    let parent = final_dir.parent().unwrap_or(Path::new("."));
-    let work = parent.join(format!(".partial-{slug}-{}", std::process::id()));
-    if work.exists() {
-        std::fs::remove_dir_all(&work)?;
-    }
-    std::fs::create_dir_all(&work).with_context(|| format!("cannot create {}", work.display()))?;
-    Ok(work)
-}
-
 fn measure_island(
     job: &Job<'_>,
     entry: &Entry,
@@ -386,13 +365,14 @@ fn measure_island(
         );
     }
     let tracking = super::run::find_tracking(&scene.join("footage"))?;
-    let work = partial_dir(final_dir, &entry.slug)?;
+    let staged = StagedFolder::create(final_dir)?;
+    let work = staged.path();
     let start = Instant::now();
     let paths = MeasurePaths {
         tracking: &tracking,
         reconstruction: &scene.join("reconstruction"),
         masks: &scene.join("masks"),
-        out: &work,
+        out: work,
         name: Some(entry.name.clone()),
     };
     let quiet = Ui { quiet: true };
@@ -406,7 +386,7 @@ fn measure_island(
         )),
     };
     if let Err(e) = measured {
-        let _ = std::fs::remove_dir_all(&work);
+        // Dropping `staged` removes the partial folder.
         return Err(e.context(format!("measuring scene {}", scene.display())));
     }
     let report: serde_json::Value = read_json(&work.join("report.json"))?;
@@ -419,7 +399,7 @@ fn measure_island(
             reference,
             &atoll::io::reference::ReferenceOptions::default(),
             &atoll::compare::CompareConfig::default(),
-            &work,
+            work,
         );
         match compared {
             Ok((c, _)) => {
@@ -440,7 +420,7 @@ fn measure_island(
     };
     let done = serde_json::to_vec_pretty(&marker)?;
     write_file_atomic(&work.join("DONE.json"), |w| w.write_all(&done))?;
-    install(&work, final_dir)?;
+    staged.commit()?;
     Ok(row)
 }
 
@@ -480,27 +460,28 @@ fn plan_island(entry: &Entry, source: &Source, final_dir: &Path) -> Result<Islan
     esp.name = entry.slug.clone();
     let mut bytes = Vec::new();
     write_esp(&mut bytes, &esp)?;
-    let work = partial_dir(final_dir, &entry.slug)?;
-    write_file_atomic(&work.join("orbit.esp"), |w| w.write_all(&bytes))?;
+    let staged = StagedFolder::create(final_dir)?;
+    write_file_atomic(&staged.path().join("orbit.esp"), |w| w.write_all(&bytes))?;
     let message = format!(
         "planned only: orbit.esp at {latitude_deg:.5}, {longitude_deg:.5} ({:.0} m across); render it in Google Earth Studio, reconstruct, and list the scene",
         site.extent_m
     );
     let row = IslandRow::bare(&entry.name, &entry.slug, Status::Planned, Some(message));
     let planned = serde_json::to_vec_pretty(&row)?;
-    write_file_atomic(&work.join("PLANNED.json"), |w| w.write_all(&planned))?;
-    install(&work, final_dir)?;
+    write_file_atomic(&staged.path().join("PLANNED.json"), |w| {
+        w.write_all(&planned)
+    })?;
+    staged.commit()?;
     Ok(row)
 }
 
 fn write_failed(final_dir: &Path, message: &str) -> Result<()> {
-    let slug = final_dir
-        .file_name()
-        .map_or("island".into(), |n| n.to_string_lossy().into_owned());
-    let work = partial_dir(final_dir, &slug)?;
+    let staged = StagedFolder::create(final_dir)?;
     let text = format!("{message}\n");
-    write_file_atomic(&work.join("FAILED.txt"), |w| w.write_all(text.as_bytes()))?;
-    install(&work, final_dir)
+    write_file_atomic(&staged.path().join("FAILED.txt"), |w| {
+        w.write_all(text.as_bytes())
+    })?;
+    Ok(staged.commit()?)
 }
 
 fn read_json(path: &Path) -> Result<serde_json::Value> {
@@ -579,17 +560,17 @@ fn write_atlas(dir: &Path, record: &AtlasRecord) -> Result<()> {
 }
 
 /// Copies a flat island folder into `target` (through a partial folder).
-fn copy_island(from: &Path, target: &Path, slug: &str) -> Result<()> {
-    let work = partial_dir(target, slug)?;
+fn copy_island(from: &Path, target: &Path) -> Result<()> {
+    let staged = StagedFolder::create(target)?;
     for e in std::fs::read_dir(from).with_context(|| format!("cannot list {}", from.display()))? {
         let e = e?;
         let p = e.path();
         if p.is_file() {
-            std::fs::copy(&p, work.join(e.file_name()))
+            std::fs::copy(&p, staged.path().join(e.file_name()))
                 .with_context(|| format!("cannot copy {}", p.display()))?;
         }
     }
-    install(&work, target)
+    Ok(staged.commit()?)
 }
 
 /// Runs `atoll atlas merge`.
@@ -634,7 +615,7 @@ fn merge(args: &MergeArgs, ui: &Ui) -> Result<()> {
             _ => false,
         };
         if src.is_dir() && !same {
-            copy_island(src, &target, &p.row.slug)?;
+            copy_island(src, &target)?;
         }
     }
     let record = AtlasRecord {

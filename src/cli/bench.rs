@@ -12,6 +12,7 @@ use super::ui::Ui;
 use super::UsageError;
 use anyhow::{bail, Context, Result};
 use atoll::io::outline::read_outline_file;
+use atoll::io::output::StagedFolder;
 use atoll::io::{pilong, ply};
 use atoll::synth::{model_height, write_scene, SynthConfig};
 use rand::SeedableRng;
@@ -160,15 +161,8 @@ fn ensure_scene(args: &BenchArgs, n: u64, ui: &Ui) -> Result<PathBuf> {
     if dir.join("bench-scene.json").is_file() {
         return Ok(dir);
     }
-    let partial = args
-        .work
-        .join(format!(".partial-scene-{}", std::process::id()));
-    if partial.exists() {
-        std::fs::remove_dir_all(&partial)
-            .with_context(|| format!("removing {}", partial.display()))?;
-    }
-    std::fs::create_dir_all(&partial)
-        .with_context(|| format!("creating the bench folder {}", partial.display()))?;
+    let staged = StagedFolder::create(&dir).context("creating the bench folder")?;
+    let partial = staged.path();
     let outline = read_outline_file(&args.outline)?;
     let mut cfg = SynthConfig::default();
     cfg.orbit.frames = args.frames;
@@ -186,8 +180,8 @@ fn ensure_scene(args: &BenchArgs, n: u64, ui: &Ui) -> Result<PathBuf> {
         dir.display()
     ));
     let t = Instant::now();
-    write_scene(&outline, &cfg, &partial, None, &|_, _, _| {}).context("making the bench scene")?;
-    let kept = thin_to(&partial, n)?;
+    write_scene(&outline, &cfg, partial, None, &|_, _, _| {}).context("making the bench scene")?;
+    let kept = thin_to(partial, n)?;
     if kept < n {
         ui.say(&format!(
             "note: the generator gave {kept} points, fewer than the {n} asked for"
@@ -197,10 +191,9 @@ fn ensure_scene(args: &BenchArgs, n: u64, ui: &Ui) -> Result<PathBuf> {
         "size": [args.size.0, args.size.1], "seconds": t.elapsed().as_secs_f64()});
     std::fs::write(partial.join("bench-scene.json"), marker.to_string())
         .context("writing the bench scene marker")?;
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).with_context(|| format!("removing {}", dir.display()))?;
-    }
-    std::fs::rename(&partial, &dir).with_context(|| format!("creating {}", dir.display()))?;
+    staged
+        .commit()
+        .context("moving the bench scene into place")?;
     Ok(dir)
 }
 

@@ -3,6 +3,7 @@
 use super::ui::Ui;
 use anyhow::Context;
 use atoll::io::outline::read_outline_file;
+use atoll::io::output::StagedFolder;
 use atoll::synth::{write_scene, OrbitMode, Stage, SynthConfig};
 use std::path::PathBuf;
 
@@ -196,13 +197,23 @@ pub fn run(args: SynthArgs, ui: &Ui) -> anyhow::Result<()> {
         Stage::Reconstruction => points.set_position(done as u64),
         Stage::Masks => masks.set_position(done as u64),
     };
-    let truth = write_scene(&outline, &cfg, &args.out, Some(&command_line()), &progress)
-        .with_context(|| {
-            format!(
-                "cannot make a scene from the outline {}",
-                args.outline.display()
-            )
-        })?;
+    // Built beside the output folder and renamed into place: a failure or a crash leaves no
+    // half-written scene (and, with --force, the previous one).
+    let staged = StagedFolder::create(&args.out)?;
+    let truth = write_scene(
+        &outline,
+        &cfg,
+        staged.path(),
+        Some(&command_line()),
+        &progress,
+    )
+    .with_context(|| {
+        format!(
+            "cannot make a scene from the outline {}",
+            args.outline.display()
+        )
+    })?;
+    staged.commit()?;
     points.finish_and_clear();
     masks.finish_and_clear();
     ui.say(&format!(

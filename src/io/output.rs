@@ -3,7 +3,8 @@
 //! before [`StagedOutput::commit`] leaves no partial product behind (the staging folder is
 //! removed on drop, and a staging folder left by a killed process is removed by the next
 //! [`StagedOutput::create`] in the same folder). A single file is written the same way by
-//! [`write_file_atomic`]: a temporary file beside it, renamed over it when complete.
+//! [`write_file_atomic`]: a temporary file beside it, renamed over it when complete; a whole
+//! folder tree by [`StagedFolder`]: built beside its target and renamed into place.
 
 use std::fs;
 use std::io::{self, BufWriter, Write};
@@ -187,6 +188,86 @@ where
     Ok(())
 }
 
+/// A whole folder written atomically: built under a hidden sibling `.partial-NAME-PID`, then
+/// renamed into place by [`StagedFolder::commit`] (replacing a folder of that name). Dropped
+/// without a commit, the partial folder is removed, so a failure leaves the target as it was.
+/// For outputs made of many files in subfolders (a synthetic scene, an atlas island), where
+/// [`StagedOutput`]'s flat file list does not fit.
+///
+/// ```
+/// use atoll::io::output::StagedFolder;
+/// let dir = tempfile::tempdir().unwrap();
+/// let target = dir.path().join("scene");
+/// let staged = StagedFolder::create(&target).unwrap();
+/// std::fs::create_dir(staged.path().join("masks")).unwrap();
+/// assert!(!target.exists()); // built aside
+/// staged.commit().unwrap();
+/// assert!(target.join("masks").is_dir());
+/// ```
+#[derive(Debug)]
+pub struct StagedFolder {
+    target: PathBuf,
+    work: PathBuf,
+    committed: bool,
+}
+
+impl StagedFolder {
+    /// Creates the empty partial folder beside `target` (its parent is created when missing).
+    pub fn create(target: &Path) -> Result<StagedFolder, OutputError> {
+        let err = |e| OutputError::new(target, e);
+        let name = target.file_name().ok_or_else(|| {
+            err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "not a folder path",
+            ))
+        })?;
+        let parent = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let mut work_name = std::ffi::OsString::from(".partial-");
+        work_name.push(name);
+        work_name.push(format!("-{}", std::process::id()));
+        let work = parent.join(work_name);
+        if work.exists() {
+            fs::remove_dir_all(&work).map_err(|e| OutputError::new(&work, e))?;
+        }
+        fs::create_dir_all(&work).map_err(err)?;
+        Ok(StagedFolder {
+            target: target.to_path_buf(),
+            work,
+            committed: false,
+        })
+    }
+
+    /// The partial folder to write into.
+    pub fn path(&self) -> &Path {
+        &self.work
+    }
+
+    /// Replaces the target by the partial folder: the old target is removed, then the partial
+    /// folder renamed (between the two, neither exists).
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        if self.target.exists() {
+            fs::remove_dir_all(&self.target).map_err(|e| OutputError::new(&self.target, e))?;
+        }
+        fs::rename(&self.work, &self.target).map_err(|e| OutputError::new(&self.target, e))?;
+        self.committed = true;
+        if let Some(parent) = self.target.parent() {
+            sync_dir(parent);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StagedFolder {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = fs::remove_dir_all(&self.work);
+        }
+    }
+}
+
 /// Flushes a folder's entries (the renames) to disk where the platform allows; best effort.
 fn sync_dir(dir: &Path) {
     if let Ok(d) = fs::File::open(dir) {
@@ -229,6 +310,27 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    #[test]
+    fn a_staged_folder_replaces_its_target_or_leaves_it_alone() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("scene");
+        fs::create_dir(&target).unwrap();
+        fs::write(target.join("old.txt"), "old").unwrap();
+        {
+            let staged = StagedFolder::create(&target).unwrap();
+            fs::write(staged.path().join("new.txt"), "new").unwrap();
+            // dropped: a failure before the commit
+        }
+        assert_eq!(names(tmp.path()), ["scene"]);
+        assert_eq!(names(&target), ["old.txt"]);
+        let staged = StagedFolder::create(&target).unwrap();
+        fs::create_dir(staged.path().join("masks")).unwrap();
+        fs::write(staged.path().join("masks/a.png"), "png").unwrap();
+        staged.commit().unwrap();
+        assert_eq!(names(tmp.path()), ["scene"]);
+        assert_eq!(names(&target), ["masks"]);
     }
 
     #[test]
