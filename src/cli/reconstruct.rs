@@ -9,15 +9,14 @@ use atoll::camera::Pose;
 use atoll::cloud::PointCloud;
 use atoll::infer::{Device, Pi3Model, SessionConfig};
 use atoll::io::frames::{frames_size, list_frames, read_frame, to_tensor, FrameTensor};
-use atoll::io::pilong::{write_reconstruction_dir, Reconstruction};
+use atoll::io::output::StagedOutput;
+use atoll::io::pilong::{write_reconstruction, Reconstruction};
 use atoll::io::ply::write_ply;
 use atoll::io::report::{write_inference, ChunkRecord, InferenceRecord, INFERENCE_FILE};
 use atoll::reconstruct::{
     estimate_intrinsics, model_input_size, plan_chunks, select_points, ChunkMerger, CloudConfig,
     MergeConfig,
 };
-use std::fs;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -197,10 +196,8 @@ pub fn reconstruct_to(
         model.model().runtime().path.display(),
         session.device.name()
     );
-    fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
-    let staging = Staging::new(out)?;
-    let pcd = staging.dir.join("pcd");
-    fs::create_dir_all(&pcd).with_context(|| format!("{}: cannot create", pcd.display()))?;
+    // Every file is staged and lands only when all are written.
+    let mut output = StagedOutput::create(out)?;
 
     let mut merger = ChunkMerger::new(merge_cfg)?;
     let mut poses: Vec<Pose> = Vec::with_capacity(paths.len());
@@ -249,11 +246,7 @@ pub fn reconstruct_to(
         }
         if options.chunk_clouds {
             let whole = select_points(&pred, 0..pred.frames(), Some(&colors), &cloud_cfg, k)?;
-            let path = pcd.join(format!("{k}_pcd.ply"));
-            let file = fs::File::create(&path)
-                .with_context(|| format!("{}: cannot create", path.display()))?;
-            write_ply(BufWriter::new(file), &whole)
-                .with_context(|| format!("{}: cannot write", path.display()))?;
+            output.write(&format!("pcd/{k}_pcd.ply"), |w| write_ply(w, &whole))?;
         }
         if let Some(fit) = &step.fit {
             log::info!(
@@ -286,8 +279,7 @@ pub fn reconstruct_to(
         cloud,
         intrinsics,
     };
-    write_reconstruction_dir(&staging.dir, &rec)
-        .with_context(|| format!("{}: cannot write the reconstruction", out.display()))?;
+    write_reconstruction(&mut output, &rec)?;
     let frames_n = paths.len() as u64;
     let total_ms = model_s * 1e3;
     let record = InferenceRecord {
@@ -303,58 +295,7 @@ pub fn reconstruct_to(
         per_frame_ms: total_ms / frames_n.max(1) as f64,
         chunks: Some(chunks),
     };
-    let path = staging.dir.join(INFERENCE_FILE);
-    let file =
-        fs::File::create(&path).with_context(|| format!("{}: cannot create", path.display()))?;
-    write_inference(BufWriter::new(file), &record)
-        .with_context(|| format!("{}: cannot write", path.display()))?;
-    staging.commit()?;
+    output.write(INFERENCE_FILE, |w| write_inference(w, &record))?;
+    output.commit()?;
     Ok(record)
-}
-
-/// A hidden folder inside the output folder; its files move into place only when all are
-/// written, and it is removed on failure.
-struct Staging {
-    out: PathBuf,
-    dir: PathBuf,
-}
-
-impl Staging {
-    fn new(out: &Path) -> Result<Staging> {
-        let dir = out.join(format!(".atoll-reconstruct-{}", std::process::id()));
-        if dir.exists() {
-            fs::remove_dir_all(&dir).with_context(|| format!("{}: cannot clear", dir.display()))?;
-        }
-        fs::create_dir(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-        Ok(Staging {
-            out: out.to_path_buf(),
-            dir,
-        })
-    }
-
-    fn commit(self) -> Result<()> {
-        let pcd = self.out.join("pcd");
-        fs::create_dir_all(&pcd).with_context(|| format!("{}: cannot create", pcd.display()))?;
-        for sub in ["pcd", ""] {
-            let from = self.dir.join(sub);
-            for entry in fs::read_dir(&from)
-                .with_context(|| format!("{}: cannot list", from.display()))?
-                .flatten()
-            {
-                let p = entry.path();
-                if p.is_file() {
-                    let target = self.out.join(sub).join(entry.file_name());
-                    fs::rename(&p, &target)
-                        .with_context(|| format!("{}: cannot write", target.display()))?;
-                }
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Drop for Staging {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.dir);
-    }
 }

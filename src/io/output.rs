@@ -78,12 +78,31 @@ impl StagedOutput {
         &self.dir
     }
 
-    /// Writes the file `name` (a plain file name) through `write`, buffered.
+    /// Writes the file `name` through `write`, buffered. `name` is a file name or a relative
+    /// path into subfolders (`pcd/combined_pcd.ply`), which are created as needed; a path that
+    /// leaves the folder (`..`, absolute) is refused.
     pub fn write<F>(&mut self, name: &str, write: F) -> Result<(), OutputError>
     where
         F: FnOnce(&mut dyn Write) -> io::Result<()>,
     {
+        let relative = Path::new(name);
+        if name.is_empty()
+            || !relative
+                .components()
+                .all(|c| matches!(c, std::path::Component::Normal(_)))
+        {
+            return Err(OutputError::new(
+                &self.dir.join(name),
+                io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    "not a path inside the output folder",
+                ),
+            ));
+        }
         let path = self.staging.join(name);
+        if let Some(parent) = path.parent() {
+            fs::create_dir_all(parent).map_err(|e| OutputError::new(&self.dir.join(name), e))?;
+        }
         let file =
             fs::File::create(&path).map_err(|e| OutputError::new(&self.dir.join(name), e))?;
         let mut out = BufWriter::new(file);
@@ -118,7 +137,12 @@ impl StagedOutput {
         let mut done: Vec<PathBuf> = Vec::with_capacity(self.files.len());
         for name in &self.files {
             let target = self.dir.join(name);
-            if let Err(e) = fs::rename(self.staging.join(name), &target) {
+            let moved = match target.parent() {
+                Some(parent) => fs::create_dir_all(parent),
+                None => Ok(()),
+            }
+            .and_then(|()| fs::rename(self.staging.join(name), &target));
+            if let Err(e) = moved {
                 for (moved, back) in done.iter().zip(&self.files) {
                     let _ = fs::rename(moved, self.staging.join(back));
                 }
@@ -331,6 +355,23 @@ mod tests {
         staged.commit().unwrap();
         assert_eq!(names(tmp.path()), ["scene"]);
         assert_eq!(names(&target), ["masks"]);
+    }
+
+    #[test]
+    fn files_in_subfolders_land_in_subfolders() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut out = StagedOutput::create(tmp.path()).unwrap();
+        out.write("pcd/0_pcd.ply", |w| w.write_all(b"ply")).unwrap();
+        out.write("camera_poses.txt", |w| w.write_all(b"1"))
+            .unwrap();
+        for bad in ["../escape.txt", "/abs.txt", ""] {
+            assert!(out.write(bad, |w| w.write_all(b"x")).is_err(), "{bad}");
+        }
+        assert_eq!(names(tmp.path()).len(), 1, "only the staging folder");
+        out.commit().unwrap();
+        assert_eq!(names(tmp.path()), ["camera_poses.txt", "pcd"]);
+        assert_eq!(fs::read(tmp.path().join("pcd/0_pcd.ply")).unwrap(), b"ply");
+        assert!(!tmp.path().parent().unwrap().join("escape.txt").exists());
     }
 
     #[test]

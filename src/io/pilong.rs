@@ -6,13 +6,14 @@
 //! the model's input size).
 
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 
 use nalgebra::Matrix4;
 
 use crate::camera::Pose;
 use crate::cloud::PointCloud;
+use crate::io::output::{OutputError, StagedOutput};
 use crate::io::ply::{read_ply_file, write_ply};
 use crate::io::{InputError, InputErrorKind};
 
@@ -289,7 +290,8 @@ pub fn read_reconstruction_dir(dir: &Path) -> Result<Reconstruction, InputError>
     })
 }
 
-/// Writes a reconstruction folder in Pi-Long's layout (creating it and `pcd/` as needed):
+/// Writes a reconstruction folder in Pi-Long's layout (creating it and `pcd/` as needed),
+/// atomically (staged, then renamed into place):
 /// `camera_poses.txt`, `pcd/combined_pcd.ply` and `intrinsic.txt` when there are intrinsics.
 /// The same reconstruction always gives the same bytes.
 ///
@@ -307,22 +309,28 @@ pub fn read_reconstruction_dir(dir: &Path) -> Result<Reconstruction, InputError>
 /// assert!(dir.path().join("pcd/combined_pcd.ply").is_file());
 /// assert!(dir.path().join("intrinsic.txt").is_file());
 /// ```
-pub fn write_reconstruction_dir(dir: &Path, rec: &Reconstruction) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir.join(CLOUD_FILE).parent().unwrap_or(dir))?;
-    write_poses(
-        BufWriter::new(File::create(dir.join(POSES_FILE))?),
-        &rec.poses,
-    )?;
-    write_ply(
-        BufWriter::new(File::create(dir.join(CLOUD_FILE))?),
-        &rec.cloud,
-    )?;
+pub fn write_reconstruction_dir(dir: &Path, rec: &Reconstruction) -> Result<(), OutputError> {
+    let mut out = StagedOutput::create(dir)?;
+    write_reconstruction(&mut out, rec)?;
+    out.commit().map(|_| ())
+}
+
+/// Stages the files of a Pi-Long folder ([`POSES_FILE`], [`CLOUD_FILE`] and, when known,
+/// [`INTRINSICS_FILE`]) in `out`, beside whatever else the caller stages there; they land with
+/// its commit.
+pub fn write_reconstruction(
+    out: &mut StagedOutput,
+    rec: &Reconstruction,
+) -> Result<(), OutputError> {
+    out.write(POSES_FILE, |w| write_poses(w, &rec.poses))?;
+    out.write(CLOUD_FILE, |w| write_ply(w, &rec.cloud))?;
     if let Some(k) = &rec.intrinsics {
-        let mut w = BufWriter::new(File::create(dir.join(INTRINSICS_FILE))?);
-        for [fx, fy, cx, cy] in k {
-            writeln!(w, "{fx:e} {fy:e} {cx:e} {cy:e}")?;
-        }
-        w.flush()?;
+        out.write(INTRINSICS_FILE, |w| {
+            for [fx, fy, cx, cy] in k {
+                writeln!(w, "{fx:e} {fy:e} {cx:e} {cy:e}")?;
+            }
+            Ok(())
+        })?;
     }
     Ok(())
 }

@@ -370,9 +370,9 @@ pub fn write_scene(
     })?;
     let (reconstruction, stats) = reconstruct(&p, progress);
     let rec_dir = out_dir.join("reconstruction");
-    write_reconstruction_dir(&rec_dir, &reconstruction).map_err(|source| SynthError::Write {
-        path: rec_dir.clone(),
-        source,
+    write_reconstruction_dir(&rec_dir, &reconstruction).map_err(|e| SynthError::Write {
+        path: e.path,
+        source: e.source,
     })?;
     drop(reconstruction);
     struct Files {
