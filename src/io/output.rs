@@ -185,16 +185,7 @@ where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
     let err = |e| OutputError::new(path, e);
-    let name = path.file_name().ok_or_else(|| {
-        err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            "not a file path",
-        ))
-    })?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".atoll-tmp-{}", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
+    let tmp = hidden_sibling(path, ".", &format!(".atoll-tmp-{}", std::process::id()))?;
     let result = fs::File::create(&tmp).and_then(|file| {
         let mut out = BufWriter::new(file);
         write(&mut out)?;
@@ -239,20 +230,7 @@ impl StagedFolder {
     /// Creates the empty partial folder beside `target` (its parent is created when missing).
     pub fn create(target: &Path) -> Result<StagedFolder, OutputError> {
         let err = |e| OutputError::new(target, e);
-        let name = target.file_name().ok_or_else(|| {
-            err(io::Error::new(
-                io::ErrorKind::InvalidInput,
-                "not a folder path",
-            ))
-        })?;
-        let parent = target
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let mut work_name = std::ffi::OsString::from(".partial-");
-        work_name.push(name);
-        work_name.push(format!("-{}", std::process::id()));
-        let work = parent.join(work_name);
+        let work = hidden_sibling(target, ".partial-", &format!("-{}", std::process::id()))?;
         if work.exists() {
             fs::remove_dir_all(&work).map_err(|e| OutputError::new(&work, e))?;
         }
@@ -290,6 +268,21 @@ impl Drop for StagedFolder {
             let _ = fs::remove_dir_all(&self.work);
         }
     }
+}
+
+/// `PREFIX NAME SUFFIX` beside `path` (named `NAME`), in the same folder so that a rename onto
+/// `path` stays on one file system.
+fn hidden_sibling(path: &Path, prefix: &str, suffix: &str) -> Result<PathBuf, OutputError> {
+    let name = path.file_name().ok_or_else(|| {
+        OutputError::new(
+            path,
+            io::Error::new(io::ErrorKind::InvalidInput, "not a file or folder path"),
+        )
+    })?;
+    let mut sibling = std::ffi::OsString::from(prefix);
+    sibling.push(name);
+    sibling.push(suffix);
+    Ok(path.with_file_name(sibling))
 }
 
 /// Flushes a folder's entries (the renames) to disk where the platform allows; best effort.
