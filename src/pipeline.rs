@@ -10,9 +10,13 @@
 //! This is the one place where files and stages meet; every stage it calls is pure, every
 //! reader and writer is in [`crate::io`]. Progress reaches the caller through [`RunObserver`].
 
+pub mod atlas;
 pub mod inspect;
 pub mod reconstruct;
+mod scene;
 pub mod segment;
+
+pub use scene::{find_tracking, SceneError};
 
 use crate::align::{AlignError, Centres};
 use crate::georef::{georeference, GeorefConfig, GeorefError};
@@ -410,4 +414,51 @@ fn input_info(path: &Path, files: &[PathBuf]) -> InputInfo {
             .sum(),
         files: files.len() as u64,
     }
+}
+
+/// What a model stage (`reconstruct`, `segment`) ran, for its `inference.json`.
+pub(crate) struct ModelRun<'a> {
+    /// `"reconstruct"` or `"segment"`.
+    pub stage: &'static str,
+    /// The ONNX model.
+    pub model: &'a Path,
+    /// Where it ran.
+    pub device: &'a str,
+    /// ONNX Runtime's version.
+    pub onnxruntime: String,
+    /// Frames read.
+    pub frames: u64,
+    /// Model runs (chunks, or one per frame).
+    pub runs: u64,
+    /// Model input size, pixels.
+    pub input_size: (usize, usize),
+    /// Time spent in the model, seconds.
+    pub model_s: f64,
+}
+
+/// Writes the model stage's `inference.json` into `output` and commits it; returns the record.
+pub(crate) fn commit_model_run(
+    mut output: StagedOutput,
+    run: ModelRun<'_>,
+    chunks: Option<Vec<crate::io::report::ChunkRecord>>,
+) -> Result<InferenceRecord, OutputError> {
+    let total_ms = run.model_s * 1e3;
+    let record = InferenceRecord {
+        stage: run.stage.to_string(),
+        model: run.model.display().to_string(),
+        device: run.device.to_string(),
+        onnxruntime: run.onnxruntime,
+        frames: run.frames,
+        runs: run.runs,
+        input_width: run.input_size.0 as u32,
+        input_height: run.input_size.1 as u32,
+        total_ms,
+        per_frame_ms: total_ms / run.frames.max(1) as f64,
+        chunks,
+    };
+    output.write(INFERENCE_FILE, |w| {
+        crate::io::report::write_inference(w, &record)
+    })?;
+    output.commit()?;
+    Ok(record)
 }

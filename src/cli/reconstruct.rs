@@ -168,12 +168,7 @@ pub fn reconstruct_to(
     ui: &Ui,
 ) -> Result<InferenceRecord> {
     let cfg = options.run_config()?;
-    let bar = ui.progress(0, "reconstructing");
-    let progress = |done: u64, total: u64| {
-        bar.set_length(total);
-        bar.set_position(done);
-    };
-    let record = reconstruct_folder(frames, model_path, out, &cfg, &progress)?;
-    bar.finish_and_clear();
-    Ok(record)
+    Ok(ui.with_progress("reconstructing", |progress| {
+        reconstruct_folder(frames, model_path, out, &cfg, progress)
+    })?)
 }

@@ -13,7 +13,7 @@ use super::ui::Ui;
 use anyhow::{bail, Context, Result};
 use atoll::io::frames::FRAME_EXTENSIONS;
 use atoll::io::pilong::POSES_FILE;
-use atoll::pipeline::ScenePaths;
+use atoll::pipeline::{find_tracking, SceneError, ScenePaths};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `atoll run`.
@@ -53,10 +53,7 @@ pub struct RunArgs {
 pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
     let config = args.options.to_run_config()?;
     if !args.scene.is_dir() {
-        bail!(
-            "{}: not a scene folder (expected footage/, reconstruction/ and masks/ inside)",
-            args.scene.display()
-        );
+        return Err(SceneError::NotAScene(args.scene.clone()).into());
     }
     let footage = args.scene.join("footage");
     let inputs = ["footage", "reconstruction", "masks"].map(|d| args.scene.join(d));
@@ -175,33 +172,4 @@ fn has_files(dir: &Path, extensions: &[&str]) -> bool {
                     .is_some_and(|x| extensions.iter().any(|e| x.eq_ignore_ascii_case(e)))
         })
     })
-}
-
-/// The tracking JSON of a footage folder: `tracking.json`, or the only `.json` file there.
-pub(crate) fn find_tracking(footage: &Path) -> Result<PathBuf> {
-    let preferred = footage.join("tracking.json");
-    if preferred.is_file() {
-        return Ok(preferred);
-    }
-    let entries = std::fs::read_dir(footage)
-        .with_context(|| format!("{}: cannot list the footage folder", footage.display()))?;
-    let mut jsons: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension()
-                .is_some_and(|x| x.eq_ignore_ascii_case("json"))
-        })
-        .collect();
-    jsons.sort();
-    match jsons.len() {
-        1 => Ok(jsons.remove(0)),
-        0 => bail!(
-            "{}: no GES tracking JSON found (export it with \"3D Camera Tracking (JSON)\")",
-            footage.display()
-        ),
-        n => bail!(
-            "{}: {n} JSON files and no tracking.json; name the export tracking.json",
-            footage.display()
-        ),
-    }
 }

@@ -134,12 +134,7 @@ pub fn segment_to(
         device: options.device.device(),
         threads: options.threads,
     };
-    let bar = ui.progress(0, "segmenting");
-    let progress = |done: u64, total: u64| {
-        bar.set_length(total);
-        bar.set_position(done);
-    };
-    let record = segment_folder(frames, model_path, out, &cfg, &session, &progress)?;
-    bar.finish_and_clear();
-    Ok(record)
+    Ok(ui.with_progress("segmenting", |progress| {
+        segment_folder(frames, model_path, out, &cfg, &session, progress)
+    })?)
 }

@@ -32,4 +32,17 @@ impl Ui {
             eprintln!("{line}");
         }
     }
+
+    /// Runs `work` with a bar titled `message` that it moves through `(done, total)`; the bar
+    /// is cleared afterwards.
+    pub fn with_progress<T>(&self, message: &str, work: impl FnOnce(&dyn Fn(u64, u64)) -> T) -> T {
+        let bar = self.progress(0, message);
+        let progress = |done: u64, total: u64| {
+            bar.set_length(total);
+            bar.set_position(done);
+        };
+        let out = work(&progress);
+        bar.finish_and_clear();
+        out
+    }
 }

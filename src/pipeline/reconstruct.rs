@@ -9,7 +9,8 @@ use crate::io::frames::{frames_size, list_frames, read_frame, to_tensor, FrameEr
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::pilong::{write_reconstruction, Reconstruction};
 use crate::io::ply::write_ply;
-use crate::io::report::{write_inference, ChunkRecord, InferenceRecord, INFERENCE_FILE};
+use crate::io::report::{ChunkRecord, InferenceRecord};
+use crate::pipeline::{commit_model_run, ModelRun};
 use crate::reconstruct::{
     estimate_intrinsics, model_input_size, plan_chunks, select_points, ChunkMerger, CloudConfig,
     MergeConfig, MergeError,
@@ -202,22 +203,15 @@ pub fn reconstruct_folder(
         intrinsics,
     };
     write_reconstruction(&mut output, &rec)?;
-    let frames_n = paths.len() as u64;
-    let total_ms = model_s * 1e3;
-    let record = InferenceRecord {
-        stage: "reconstruct".to_string(),
-        model: model_path.display().to_string(),
-        device: cfg.session.device.name().to_string(),
+    let run = ModelRun {
+        stage: "reconstruct",
+        model: model_path,
+        device: cfg.session.device.name(),
         onnxruntime: model.model().runtime().version.clone(),
-        frames: frames_n,
+        frames: paths.len() as u64,
         runs: plan.len() as u64,
-        input_width: mw as u32,
-        input_height: mh as u32,
-        total_ms,
-        per_frame_ms: total_ms / frames_n.max(1) as f64,
-        chunks: Some(chunks),
+        input_size: (mw, mh),
+        model_s,
     };
-    output.write(INFERENCE_FILE, |w| write_inference(w, &record))?;
-    output.commit()?;
-    Ok(record)
+    Ok(commit_model_run(output, run, Some(chunks))?)
 }

@@ -5,7 +5,8 @@ use crate::infer::{InferError, Segmenter, SessionConfig};
 use crate::io::frames::{frames_size, list_frames, read_frame, to_tensor, FrameError};
 use crate::io::masks::write_mask;
 use crate::io::output::{OutputError, StagedOutput};
-use crate::io::report::{write_inference, InferenceRecord, INFERENCE_FILE};
+use crate::io::report::InferenceRecord;
+use crate::pipeline::{commit_model_run, ModelRun};
 use crate::segment::{logits_to_mask, SegmentConfig, SegmentError};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -103,22 +104,15 @@ pub fn segment_folder(
         })?;
         progress(i as u64 + 1, paths.len() as u64);
     }
-    let frames_n = paths.len() as u64;
-    let total_ms = model_s * 1e3;
-    let record = InferenceRecord {
-        stage: "segment".to_string(),
-        model: model_path.display().to_string(),
-        device: session.device.name().to_string(),
+    let run = ModelRun {
+        stage: "segment",
+        model: model_path,
+        device: session.device.name(),
         onnxruntime: model.model().runtime().version.clone(),
-        frames: frames_n,
-        runs: frames_n,
-        input_width: mw as u32,
-        input_height: mh as u32,
-        total_ms,
-        per_frame_ms: total_ms / frames_n.max(1) as f64,
-        chunks: None,
+        frames: paths.len() as u64,
+        runs: paths.len() as u64,
+        input_size: (mw, mh),
+        model_s,
     };
-    output.write(INFERENCE_FILE, |w| write_inference(w, &record))?;
-    output.commit()?;
-    Ok(record)
+    Ok(commit_model_run(output, run, None)?)
 }
