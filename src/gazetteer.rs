@@ -223,7 +223,7 @@ pub enum GazetteerError {
         line: usize,
         /// The CSV reader's error.
         #[source]
-        source: csv::Error,
+        source: crate::csv_records::CsvRecordsError,
     },
     /// The CSV has no header.
     #[error("the gazetteer CSV is empty: it needs a header with name, lat and lon")]

@@ -21,6 +21,7 @@ pub mod coastline;
 pub mod compare;
 pub mod consistency;
 pub mod crs;
+pub mod csv_records;
 pub mod drift;
 pub mod gazetteer;
 pub mod geodesy;

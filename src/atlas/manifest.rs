@@ -24,6 +24,15 @@ pub enum ManifestError {
         /// What is wrong.
         message: String,
     },
+    /// CSV syntax.
+    #[error("manifest CSV line {line}")]
+    CsvRecords {
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        #[source]
+        source: crate::csv_records::CsvRecordsError,
+    },
     /// One island's fields.
     #[error("manifest island {position} ({name:?}): {message}")]
     Island {
@@ -236,58 +245,11 @@ pub fn slugify(name: &str) -> String {
     }
 }
 
-/// Splits CSV text into rows of fields (RFC 4180 quoting: `""` inside quotes is a quote).
-fn csv_rows(text: &str) -> Result<Vec<(usize, Vec<String>)>, ManifestError> {
-    let mut rows = Vec::new();
-    let mut field = String::new();
-    let mut row = Vec::new();
-    let mut quoted = false;
-    let mut line = 1;
-    let mut row_line = 1;
-    let mut chars = text.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (quoted, c) {
-            (true, '"') if chars.peek() == Some(&'"') => {
-                chars.next();
-                field.push('"');
-            }
-            (true, '"') => quoted = false,
-            (false, '"') if field.trim().is_empty() => {
-                field.clear();
-                quoted = true;
-            }
-            (false, ',') => row.push(std::mem::take(&mut field)),
-            (false, '\r') => {}
-            (false, '\n') => {
-                row.push(std::mem::take(&mut field));
-                rows.push((row_line, std::mem::take(&mut row)));
-                line += 1;
-                row_line = line;
-            }
-            (_, c) => {
-                if c == '\n' {
-                    line += 1;
-                }
-                field.push(c);
-            }
-        }
-    }
-    if quoted {
-        return Err(ManifestError::Csv {
-            line: row_line,
-            message: "a quoted field is not closed (add the closing \")".into(),
-        });
-    }
-    if !field.is_empty() || !row.is_empty() {
-        row.push(field);
-        rows.push((row_line, row));
-    }
-    rows.retain(|(_, r)| r.iter().any(|f| !f.trim().is_empty()));
-    Ok(rows)
-}
-
 fn parse_csv(text: &str) -> Result<Vec<RawEntry>, ManifestError> {
-    let rows = csv_rows(text.trim_start_matches('\u{feff}'))?;
+    let rows = crate::csv_records::records(text).map_err(|source| ManifestError::CsvRecords {
+        line: source.line(),
+        source,
+    })?;
     let Some(((_, header), body)) = rows.split_first() else {
         return Ok(Vec::new());
     };
@@ -415,7 +377,8 @@ mod tests {
         ];
         for (text, want) in csv_cases {
             let err = parse_manifest(text, ManifestFormat::Csv, Path::new(".")).unwrap_err();
-            assert!(err.to_string().contains(want), "{text:?}: {err}");
+            let chain = crate::pipeline::atlas::error_chain(&err);
+            assert!(chain.contains(want), "{text:?}: {chain}");
         }
     }
 }

@@ -1,4 +1,4 @@
-//! Gazetteer CSV: records read with the `csv` crate, and the mapping of their columns to
+//! Gazetteer CSV: records read with the `csv` crate (as every CSV atoll reads), and the mapping of their columns to
 //! [`Place`]s.
 //!
 //! Columns are found by header name, case-insensitively: `name`, `lat`/`latitude`,
@@ -8,39 +8,12 @@
 
 use super::{GazetteerError, Place};
 
-/// Splits CSV text into records of fields with the `csv` crate (RFC 4180 quotes, doubled quotes,
-/// CRLF and a UTF-8 BOM; rows of differing length allowed; blank rows skipped). Returns each
-/// record with its 1-based starting line.
+/// The table's records (see [`crate::csv_records`]), each with its 1-based starting line.
 fn records(text: &str) -> Result<Vec<(usize, Vec<String>)>, GazetteerError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    // 1-based line where a record starts. The reader's position is where it began reading the
-    // record, before the previous record's line ending and any blank lines; its own line count
-    // skips blank lines.
-    let line_at = |byte: u64| {
-        let bytes = text.as_bytes();
-        let mut start = (byte as usize).min(bytes.len());
-        while bytes.get(start).is_some_and(|b| matches!(b, b'\r' | b'\n')) {
-            start += 1;
-        }
-        1 + bytes[..start].iter().filter(|&&b| b == b'\n').count()
-    };
-    let mut out = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|source| GazetteerError::Csv {
-            line: source.position().map_or(0, |p| line_at(p.byte())),
-            source,
-        })?;
-        let line = record.position().map_or(0, |p| line_at(p.byte()));
-        let fields: Vec<String> = record.iter().map(String::from).collect();
-        if fields.iter().any(|f| !f.trim().is_empty()) {
-            out.push((line, fields));
-        }
-    }
-    Ok(out)
+    crate::csv_records::records(text).map_err(|source| GazetteerError::Csv {
+        line: source.line(),
+        source,
+    })
 }
 
 /// Where each known column sits in a header.
@@ -203,20 +176,6 @@ fn parse_bbox(text: &str, line: usize) -> Result<[f64; 4], GazetteerError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn records_handle_quotes_crlf_and_bom() {
-        let text = "\u{feff}a,b\r\n\"x, \"\"y\"\"\",2\r\n\r\n\"multi\nline\",3";
-        let r = records(text).unwrap();
-        assert_eq!(r.len(), 3);
-        assert_eq!(r[0].1, vec!["a", "b"]);
-        assert_eq!(r[1].1, vec!["x, \"y\"", "2"]);
-        assert_eq!(r[2], (4, vec!["multi\nline".to_string(), "3".to_string()]));
-        // A lone carriage return ends a record too, as in the atlas manifest reader.
-        let r = records("a,b\rc,d\r").unwrap();
-        assert_eq!(r.len(), 2);
-        assert_eq!(r[1].1, vec!["c", "d"]);
-    }
 
     #[test]
     fn columns_are_case_insensitive_and_optional() {
