@@ -234,6 +234,22 @@ mod tests {
         (world, orbit.cameras)
     }
 
+    /// The pointmap settings of these tests: no range limit to speak of (100 km).
+    fn setup<'a>(
+        world: &'a World,
+        cfg: &'a ReconstructionConfig,
+        model_size: [u32; 2],
+        seed: u64,
+    ) -> PointmapSetup<'a> {
+        PointmapSetup {
+            world,
+            model_size,
+            cfg,
+            max_range_m: 1e5,
+            seed,
+        }
+    }
+
     /// The clean reconstruction settings with every point kept (no filter, no thinning).
     fn clean_keep_all() -> ReconstructionConfig {
         let cfg = SynthConfig {
@@ -254,13 +270,7 @@ mod tests {
         let (world, cams) = scene();
         let cfg = clean_keep_all();
         let pts = reconstruct_frame(
-            &PointmapSetup {
-                world: &world,
-                model_size: [126, 70],
-                cfg: &cfg,
-                max_range_m: 1e5,
-                seed: 3,
-            },
+            &setup(&world, &cfg, [126, 70], 3),
             &cams[2],
             &Sim3::identity(),
             2,
@@ -294,25 +304,13 @@ mod tests {
             ..ReconstructionConfig::default()
         };
         let a = reconstruct_frame(
-            &PointmapSetup {
-                world: &world,
-                model_size: [126, 70],
-                cfg: &cfg,
-                max_range_m: 1e5,
-                seed: 3,
-            },
+            &setup(&world, &cfg, [126, 70], 3),
             &cams[0],
             &Sim3::identity(),
             0,
         );
         let b = reconstruct_frame(
-            &PointmapSetup {
-                world: &world,
-                model_size: [126, 70],
-                cfg: &cfg,
-                max_range_m: 1e5,
-                seed: 3,
-            },
+            &setup(&world, &cfg, [126, 70], 3),
             &cams[0],
             &Sim3::identity(),
             0,
@@ -342,18 +340,7 @@ mod tests {
         );
         let cfg = clean_keep_all();
         let d = &drifts[3];
-        let pts = reconstruct_frame(
-            &PointmapSetup {
-                world: &world,
-                model_size: [64, 36],
-                cfg: &cfg,
-                max_range_m: 1e5,
-                seed: 1,
-            },
-            &cams[3],
-            d,
-            3,
-        );
+        let pts = reconstruct_frame(&setup(&world, &cfg, [64, 36], 1), &cams[3], d, 3);
         let pose = d.apply_pose(&cams[3].pose);
         // Re-projecting the drifted points with the drifted pose (scaled about the drifted
         // centre) gives the original ray directions: points and pose moved together.
