@@ -42,19 +42,19 @@ pub struct PlanArgs {
     #[arg(long)]
     pub altitude: Option<f64>,
     /// Number of rendered frames, evenly round one orbit.
-    #[arg(long, default_value_t = 90)]
+    #[arg(long, default_value_t = PlanConfig::default().frames)]
     pub frames: usize,
     /// Vertical field of view, degrees.
-    #[arg(long, default_value_t = 40.0)]
+    #[arg(long, default_value_t = PlanConfig::default().fov_deg)]
     pub fov: f64,
     /// View angle to the island centre off nadir, degrees (unless radius and altitude are both given).
-    #[arg(long, default_value_t = 55.0)]
+    #[arg(long, default_value_t = PlanConfig::default().tilt_deg)]
     pub tilt: f64,
     /// Render size, WIDTHxHEIGHT pixels.
     #[arg(long, default_value = "1920x1080", value_parser = super::parse_size)]
     pub size: (u32, u32),
     /// Frames per second.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = PlanConfig::default().frame_rate)]
     pub fps: f64,
     /// Island size, metres (with --lat/--lon: the point is the centre and this the size; without
     /// it the GSHHG island polygon holding the point, or with the nearest coast, gives both; with

@@ -4,7 +4,10 @@ use super::ui::Ui;
 use anyhow::Context;
 use atoll::io::outline::read_outline_file;
 use atoll::io::output::StagedFolder;
-use atoll::synth::{write_scene, OrbitMode, Stage, SynthConfig, SynthProfile};
+use atoll::synth::{
+    write_scene, OrbitConfig, OrbitMode, ReconstructionConfig, Stage, SynthConfig, SynthProfile,
+    WorldConfig,
+};
 use std::path::PathBuf;
 
 /// Orbit altitude profile.
@@ -39,16 +42,16 @@ pub struct SynthArgs {
     #[arg(long)]
     pub force: bool,
     /// Number of frames, evenly round one orbit.
-    #[arg(long, default_value_t = 90)]
+    #[arg(long, default_value_t = OrbitConfig::default().frames)]
     pub frames: usize,
     /// Image size, WIDTHxHEIGHT pixels.
     #[arg(long, default_value = "1920x1080", value_parser = super::parse_size)]
     pub size: (u32, u32),
     /// Vertical field of view, degrees.
-    #[arg(long, default_value_t = 40.0)]
+    #[arg(long, default_value_t = OrbitConfig::default().fov_vertical_deg)]
     pub fov: f64,
     /// View angle to the island centre off nadir, degrees.
-    #[arg(long, default_value_t = 55.0)]
+    #[arg(long, default_value_t = OrbitConfig::default().tilt_deg)]
     pub tilt: f64,
     /// Orbit radius, metres (default: automatic framing).
     #[arg(long)]
@@ -60,10 +63,10 @@ pub struct SynthArgs {
     #[arg(long, value_enum, default_value_t = OrbitArg::Circle)]
     pub orbit: OrbitArg,
     /// Relative altitude change of the helix and wave orbits.
-    #[arg(long, default_value_t = 0.15)]
+    #[arg(long, default_value_t = OrbitConfig::default().altitude_variation)]
     pub altitude_variation: f64,
     /// Fraction of confident points kept (Pi-Long's sample_ratio).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = ReconstructionConfig::default().keep)]
     pub keep: f64,
     /// Error model: `default` (atoll's long-standing one, the shipped sample) or `realistic`
     /// (drift, per-chunk scale, noisier masks and buildings as measured on realistic
@@ -77,7 +80,7 @@ pub struct SynthArgs {
     #[arg(long)]
     pub clean: bool,
     /// Model input width, pixels (height: the aspect ratio rounded to a multiple of 14).
-    #[arg(long, default_value_t = 504)]
+    #[arg(long, default_value_t = ReconstructionConfig::default().model_width)]
     pub model_width: u32,
     /// Also write shaded RGB frames to footage/frames/.
     #[arg(long)]
@@ -95,10 +98,10 @@ pub struct SynthArgs {
     #[arg(long)]
     pub chunk_scale: Option<f64>,
     /// Number of piers from the shore.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = WorldConfig::default().piers)]
     pub piers: usize,
     /// Land height at the shoreline, metres.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = WorldConfig::default().shore_height_m)]
     pub shore_height: f64,
     /// Highest ground, metres (default: from the island's size, 10 to 30 m).
     #[arg(long)]
