@@ -1,5 +1,5 @@
-//! Reference (official) island outlines: GeoJSON or ESRI Shapefile polygons in any supported CRS
-//! ([`Crs`]), reprojected exactly to WGS 84 lon/lat.
+//! Reference (official) island outlines: GeoJSON, ESRI Shapefile or GeoPackage polygons in any
+//! supported CRS ([`Crs`]), reprojected exactly to WGS 84 lon/lat.
 //!
 //! - **GeoJSON**: RFC 7946 lon/lat, or a legacy `"crs"` member naming an EPSG code
 //!   (`"EPSG:2263"`, `"urn:ogc:def:crs:EPSG::2193"`, `"urn:ogc:def:crs:OGC:1.3:CRS84"`), which is
@@ -7,7 +7,9 @@
 //! - **Shapefile**: `.shp` with its `.dbf` (attributes) and `.prj` (CRS, recognised by
 //!   [`Crs::from_prj_wkt`]); Polygon, PolygonM and PolygonZ shapes. Holes are assigned to the
 //!   outer ring that contains them.
-//! - **GeoPackage** is not read yet: convert with `ogr2ogr out.shp in.gpkg LAYER`.
+//! - **GeoPackage**: `.gpkg` Polygon and MultiPolygon features of every feature table, the CRS
+//!   from `gpkg_spatial_ref_sys` (the `gpkg` module: SQLite through `rusqlite`, WKB through
+//!   the `wkb` crate).
 //!
 //! [`ReferenceSelection`] picks features by name or by one attribute; `crs_override`
 //! (`--reference-crs`) replaces whatever CRS the file declares (or lacks).

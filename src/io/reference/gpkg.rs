@@ -3,11 +3,15 @@
 //! Every feature table listed in `gpkg_contents` is read; its geometry column comes from
 //! `gpkg_geometry_columns` and its CRS from `gpkg_spatial_ref_sys` (the EPSG code when the
 //! organisation is EPSG, else the WKT definition). Geometries are GeoPackage binary: the `GP`
-//! header (version, flags, SRS id, optional envelope) followed by ISO or extended WKB.
+//! header (version, flags, SRS id, optional envelope), parsed here, followed by ISO or extended
+//! WKB, read with the `wkb` crate.
 
 use super::{RawFeature, ReferenceError};
 use crate::crs::Crs;
 use geo::{Coord, LineString, Polygon};
+use geo_traits::{
+    CoordTrait, GeometryTrait, GeometryType, LineStringTrait, MultiPolygonTrait, PolygonTrait,
+};
 use rusqlite::types::ValueRef;
 use rusqlite::{Connection, OpenFlags};
 use std::path::Path;
@@ -160,120 +164,46 @@ fn parse_gpkg_geometry(blob: &[u8]) -> Result<Vec<Polygon<f64>>, String> {
     if flags & 0b0001_0000 != 0 {
         return Ok(Vec::new()); // empty geometry
     }
-    let mut wkb = Wkb {
-        bytes: blob,
-        at: 8 + envelope,
-        little: true,
+    let wkb = &blob[8 + envelope..];
+    // Other geometry types (points, lines, curves) hold no polygons: skipped, not refused.
+    match wkb_base_type(wkb)? {
+        3 | 6 => {}
+        _ => return Ok(Vec::new()),
+    }
+    let geometry = wkb::reader::read_wkb(wkb).map_err(|e| format!("invalid WKB: {e}"))?;
+    Ok(match geometry.as_type() {
+        GeometryType::Polygon(p) => vec![to_polygon(p)],
+        GeometryType::MultiPolygon(mp) => mp.polygons().map(|p| to_polygon(&p)).collect(),
+        _ => Vec::new(),
+    })
+}
+
+/// The base type (1 point … 7 collection, ISO Z/M codes and EWKB flags removed) of a WKB
+/// geometry.
+fn wkb_base_type(wkb: &[u8]) -> Result<u32, String> {
+    let (Some(&order), Some(code)) = (wkb.first(), wkb.get(1..5)) else {
+        return Err("WKB truncated at byte 0".to_string());
     };
-    wkb.geometry()
+    let code: [u8; 4] = code.try_into().map_err(|_| "WKB truncated at byte 1")?;
+    let raw = if order == 1 {
+        u32::from_le_bytes(code)
+    } else {
+        u32::from_be_bytes(code)
+    };
+    Ok((raw & 0x0FFF_FFFF) % 1000)
 }
 
-/// A cursor over WKB (ISO, with Z/M by type code, or EWKB flags).
-struct Wkb<'a> {
-    bytes: &'a [u8],
-    at: usize,
-    little: bool,
+/// A `wkb` polygon as a `geo` polygon (x and y; z and m dropped).
+fn to_polygon(p: &impl PolygonTrait<T = f64>) -> Polygon<f64> {
+    let exterior = p
+        .exterior()
+        .map_or_else(|| LineString(Vec::new()), |r| line(&r));
+    Polygon::new(exterior, p.interiors().map(|r| line(&r)).collect())
 }
 
-impl Wkb<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
-        let end = self.at + N;
-        let slice = self
-            .bytes
-            .get(self.at..end)
-            .ok_or_else(|| format!("WKB truncated at byte {}", self.at))?;
-        self.at = end;
-        let mut out = [0u8; N];
-        out.copy_from_slice(slice);
-        Ok(out)
-    }
-
-    fn u32(&mut self) -> Result<u32, String> {
-        let b = self.take::<4>()?;
-        Ok(if self.little {
-            u32::from_le_bytes(b)
-        } else {
-            u32::from_be_bytes(b)
-        })
-    }
-
-    fn f64(&mut self) -> Result<f64, String> {
-        let b = self.take::<8>()?;
-        Ok(if self.little {
-            f64::from_le_bytes(b)
-        } else {
-            f64::from_be_bytes(b)
-        })
-    }
-
-    /// Byte order and type: (base type 1..7, coordinates per point).
-    fn header(&mut self) -> Result<(u32, usize), String> {
-        self.little = self.take::<1>()?[0] == 1;
-        let raw = self.u32()?;
-        let ewkb_dims = usize::from(raw & 0x8000_0000 != 0) + usize::from(raw & 0x4000_0000 != 0);
-        if raw & 0x2000_0000 != 0 {
-            self.u32()?; // EWKB SRID
-        }
-        let code = raw & 0x0FFF_FFFF;
-        let iso_dims = match code / 1000 {
-            0 => 0,
-            1 | 2 => 1,
-            3 => 2,
-            _ => return Err(format!("unknown WKB type {raw}")),
-        }
-        .max(ewkb_dims);
-        Ok((code % 1000, 2 + iso_dims))
-    }
-
-    fn count(&mut self) -> Result<usize, String> {
-        let n = self.u32()? as usize;
-        // Each element needs at least 4 bytes: refuse counts the blob cannot hold.
-        if n > (self.bytes.len() - self.at.min(self.bytes.len())) / 4 + 1 {
-            return Err(format!("WKB count {n} exceeds the geometry's size"));
-        }
-        Ok(n)
-    }
-
-    fn polygon_body(&mut self, dims: usize) -> Result<Polygon<f64>, String> {
-        let rings = self.count()?;
-        let mut out: Vec<LineString<f64>> = Vec::with_capacity(rings);
-        for _ in 0..rings {
-            let points = self.count()?;
-            let mut ring = Vec::with_capacity(points);
-            for _ in 0..points {
-                let x = self.f64()?;
-                let y = self.f64()?;
-                for _ in 2..dims {
-                    self.f64()?;
-                }
-                ring.push(Coord { x, y });
-            }
-            out.push(LineString(ring));
-        }
-        let mut it = out.into_iter();
-        let exterior = it.next().unwrap_or_else(|| LineString(Vec::new()));
-        Ok(Polygon::new(exterior, it.collect()))
-    }
-
-    fn geometry(&mut self) -> Result<Vec<Polygon<f64>>, String> {
-        let (kind, dims) = self.header()?;
-        match kind {
-            3 => Ok(vec![self.polygon_body(dims)?]),
-            6 => {
-                let n = self.count()?;
-                let mut polys = Vec::with_capacity(n);
-                for _ in 0..n {
-                    let (k, d) = self.header()?;
-                    if k != 3 {
-                        return Err(format!("MultiPolygon member of WKB type {k}"));
-                    }
-                    polys.push(self.polygon_body(d)?);
-                }
-                Ok(polys)
-            }
-            _ => Ok(Vec::new()),
-        }
-    }
+/// The x and y of a `wkb` ring.
+fn line(r: &impl LineStringTrait<T = f64>) -> LineString<f64> {
+    LineString(r.coords().map(|c| Coord { x: c.x(), y: c.y() }).collect())
 }
 
 #[cfg(test)]
@@ -406,6 +336,36 @@ mod tests {
         drop(db);
         let err = read(&path).err().expect("a truncated geometry is an error");
         assert!(err.to_string().contains("coast row 3"), "{err}");
+    }
+
+    #[test]
+    fn multipolygons_ewkb_and_other_types() {
+        // A MultiPolygon Z of two squares (ISO, big endian).
+        let mut multi = vec![0u8];
+        multi.extend_from_slice(&1006u32.to_be_bytes());
+        multi.extend_from_slice(&2u32.to_be_bytes());
+        multi.extend(wkb_polygon(&[&square(0.0, 0.0, 1.0)], false, true));
+        multi.extend(wkb_polygon(&[&square(5.0, 5.0, 2.0)], false, true));
+        let polys = parse_gpkg_geometry(&gp_blob(&multi, 4326, None)).unwrap();
+        assert_eq!(polys.len(), 2);
+        assert_eq!(polys[1].exterior().0[2], Coord { x: 7.0, y: 7.0 });
+        // EWKB: a polygon with the SRID flag and an SRID before its rings.
+        let iso = wkb_polygon(&[&square(1.0, 2.0, 3.0)], true, false);
+        let mut ewkb = vec![1u8];
+        ewkb.extend_from_slice(&(3u32 | 0x2000_0000).to_le_bytes());
+        ewkb.extend_from_slice(&4326u32.to_le_bytes());
+        ewkb.extend_from_slice(&iso[5..]);
+        let polys = parse_gpkg_geometry(&gp_blob(&ewkb, 4326, None)).unwrap();
+        assert_eq!(polys[0].exterior().0[1], Coord { x: 4.0, y: 2.0 });
+        // A point holds no polygon; a truncated ring is an error.
+        let mut point = vec![1u8];
+        point.extend_from_slice(&1u32.to_le_bytes());
+        point.extend_from_slice(&1.0f64.to_le_bytes());
+        point.extend_from_slice(&2.0f64.to_le_bytes());
+        assert!(parse_gpkg_geometry(&gp_blob(&point, 4326, None))
+            .unwrap()
+            .is_empty());
+        assert!(parse_gpkg_geometry(&gp_blob(&iso[..iso.len() - 8], 4326, None)).is_err());
     }
 
     #[test]
