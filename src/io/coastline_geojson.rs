@@ -1,33 +1,27 @@
 //! `coastline.geojson`: the island coastlines as an RFC 7946 FeatureCollection.
 //!
 //! RFC 7946 fixes the CRS to WGS 84 longitude/latitude in degrees (OGC CRS84), so the file has
-//! no `crs` member. Every vertex goes from local ENU metres to WGS 84 exactly, through ECEF
-//! ([`LocalFrame::enu_to_geodetic`]); nothing is linearised. One Feature per island, with a
-//! Polygon geometry whose exterior ring is counter-clockwise and holes clockwise *in lon/lat*
-//! (checked and fixed after the conversion), rings closed, coordinates written with a fixed
-//! number of decimals (7 by default, ≈ 1 cm), a `bbox` on every feature and on the collection,
-//! and deterministic output (same input, same bytes).
-//!
-//! The coastline is a horizontal outline: each vertex `(e, n)` is converted as the ENU point
-//! `(e, n, 0)`. Its geodetic latitude and longitude are those of the ground point at the same
-//! horizontal position to within `d³ / (2 R²) + |Δh| · d / R` (d: distance from the frame
-//! origin, R ≈ 6371 km, Δh: height of the true coastline relative to the origin), i.e. under
-//! 2 mm at 5 km from the origin.
+//! no `crs` member. The writer only encodes: the georeferencing stage ([`crate::georef`]) has
+//! already taken every vertex from local ENU metres to WGS 84 exactly, through ECEF
+//! ([`crate::geodesy::LocalFrame::enu_to_geodetic`]), and measured the geodesic figures. One
+//! Feature per island, with a Polygon geometry whose exterior ring is counter-clockwise and holes
+//! clockwise *in lon/lat* (checked and fixed here), rings closed, coordinates written with a
+//! fixed number of decimals (7 by default, ≈ 1 cm), a `bbox` on every feature and on the
+//! collection, and deterministic output (same input, same bytes).
 
-use crate::geodesy::{enu_polygon_to_lonlat, LocalFrame};
 use geo::orient::{Direction, Orient};
-use geo::{Coord, GeodesicArea, LineString, Polygon};
+use geo::{Coord, LineString, Polygon};
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
-/// One island's coastline, in local ENU metres, with its planar figures.
+/// One island's coastline in WGS 84 lon/lat, with its planar and geodesic figures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoastlineFeature {
     /// Name written in the feature's `name` property.
     pub name: String,
-    /// The coastline in local ENU metres (x east, y north), exterior counter-clockwise, holes
-    /// clockwise (any winding is accepted; the output is re-oriented).
-    pub polygon_enu: Polygon<f64>,
+    /// The coastline in WGS 84 degrees (x longitude, y latitude), exterior counter-clockwise,
+    /// holes clockwise (any winding is accepted; the output is re-oriented).
+    pub polygon_lonlat: Polygon<f64>,
     /// Planar area, m².
     pub area_m2: f64,
     /// Planar coastline length at the headline ruler (divider length), metres; written as
@@ -37,6 +31,10 @@ pub struct CoastlineFeature {
     pub ruler_m: f64,
     /// Side of the occupancy grid cell the coastline was traced on, metres.
     pub cell_size_m: f64,
+    /// Area on the WGS 84 ellipsoid, m².
+    pub geodesic_area_m2: f64,
+    /// Length of all rings on the WGS 84 ellipsoid, metres.
+    pub geodesic_perimeter_m: f64,
 }
 
 /// Collection-level metadata of `coastline.geojson`.
@@ -109,22 +107,19 @@ fn bbox_of<'a>(coords: impl Iterator<Item = &'a Coord<f64>>) -> Option<[f64; 4]>
     })
 }
 
-/// A feature ready to write: the oriented lon/lat polygon and its geodesic figures.
+/// A feature ready to write: the oriented lon/lat polygon and its bounding box.
 struct LonLatFeature<'a> {
     source: &'a CoastlineFeature,
     polygon: Polygon<f64>,
     bbox: [f64; 4],
-    geodesic_area_m2: f64,
-    geodesic_perimeter_m: f64,
 }
 
-fn prepare<'a>(
+fn prepare(
     index: usize,
-    feature: &'a CoastlineFeature,
-    frame: &LocalFrame,
-) -> Result<LonLatFeature<'a>, CoastlineGeojsonError> {
-    let enu = &feature.polygon_enu;
-    let rings = || std::iter::once(enu.exterior()).chain(enu.interiors());
+    feature: &CoastlineFeature,
+) -> Result<LonLatFeature<'_>, CoastlineGeojsonError> {
+    let lonlat = &feature.polygon_lonlat;
+    let rings = || std::iter::once(lonlat.exterior()).chain(lonlat.interiors());
     if rings()
         .flat_map(|r| r.0.iter())
         .any(|c| !(c.x.is_finite() && c.y.is_finite()))
@@ -142,7 +137,7 @@ fn prepare<'a>(
         });
     }
     // RFC 7946 §3.1.6: exterior counter-clockwise, holes clockwise, in lon/lat.
-    let polygon = enu_polygon_to_lonlat(enu, frame).orient(Direction::Default);
+    let polygon = lonlat.orient(Direction::Default);
     let bbox = bbox_of(
         std::iter::once(polygon.exterior())
             .chain(polygon.interiors())
@@ -157,13 +152,10 @@ fn prepare<'a>(
             east_deg: bbox[2],
         });
     }
-    let (geodesic_perimeter_m, geodesic_area_m2) = polygon.geodesic_perimeter_area_signed();
     Ok(LonLatFeature {
         source: feature,
         polygon,
         bbox,
-        geodesic_area_m2,
-        geodesic_perimeter_m,
     })
 }
 
@@ -216,8 +208,8 @@ fn push_feature(
         ("coastline_length_m", json_num(s.coastline_length_m)),
         ("ruler_m", json_num(s.ruler_m)),
         ("cell_size_m", json_num(s.cell_size_m)),
-        ("geodesic_area_m2", json_num(f.geodesic_area_m2)),
-        ("geodesic_perimeter_m", json_num(f.geodesic_perimeter_m)),
+        ("geodesic_area_m2", json_num(s.geodesic_area_m2)),
+        ("geodesic_perimeter_m", json_num(s.geodesic_perimeter_m)),
         ("holes", f.polygon.interiors().len().to_string()),
         ("source_scene", json_str(&meta.source_scene)),
         ("atoll_version", json_str(&meta.atoll_version)),
@@ -243,8 +235,8 @@ fn push_feature(
 
 /// Writes `coastline.geojson`: one Feature per island (Polygon, lon/lat degrees WGS 84),
 /// properties `name`, `area_m2`, `coastline_length_m` (at `ruler_m`), `ruler_m`, `cell_size_m` (planar, metres, as
-/// given), `geodesic_area_m2` and `geodesic_perimeter_m` (on the WGS 84 ellipsoid, Karney's
-/// algorithm via geographiclib; the perimeter includes the holes), `holes`, `source_scene`,
+/// given), `geodesic_area_m2` and `geodesic_perimeter_m` (on the WGS 84 ellipsoid, as given;
+/// the perimeter includes the holes), `holes`, `source_scene`,
 /// `atoll_version`; a `bbox` on each feature and on the collection (the collection's is
 /// `null`-free: an empty collection has no `bbox`). Non-finite planar figures are written as
 /// `null`. Output is deterministic, one feature per line.
@@ -253,19 +245,21 @@ fn push_feature(
 /// written then), or the writer's own errors.
 ///
 /// ```
-/// use atoll::geodesy::{Geodetic, LocalFrame};
+/// use atoll::geodesy::{enu_polygon_to_lonlat, Geodetic, LocalFrame};
 /// use atoll::io::coastline_geojson::*;
 /// use geo::polygon;
 /// let frame = LocalFrame::new(Geodetic { latitude_deg: -17.5, longitude_deg: -149.8, height_m: 0.0 });
+/// // ENU metres around the frame origin, to lon/lat.
+/// let enu = polygon![(x: 0.0, y: 0.0), (x: 50.0, y: 0.0), (x: 50.0, y: 20.0), (x: 0.0, y: 20.0)];
 /// let island = CoastlineFeature {
 ///     name: "motu".into(),
-///     // ENU metres around the frame origin.
-///     polygon_enu: polygon![(x: 0.0, y: 0.0), (x: 50.0, y: 0.0), (x: 50.0, y: 20.0), (x: 0.0, y: 20.0)],
+///     polygon_lonlat: enu_polygon_to_lonlat(&enu, &frame),
 ///     area_m2: 1000.0, coastline_length_m: 140.0, ruler_m: 1.0, cell_size_m: 0.5,
+///     geodesic_area_m2: 1000.0, geodesic_perimeter_m: 140.0,
 /// };
 /// let meta = CoastlineCollectionMeta { name: "coastline".into(), source_scene: "demo".into(), atoll_version: "0.1.0".into() };
 /// let mut out = Vec::new();
-/// write_coastline_geojson(&mut out, &[island], &frame, &meta, &CoastlineGeojsonConfig::default()).unwrap();
+/// write_coastline_geojson(&mut out, &[island], &meta, &CoastlineGeojsonConfig::default()).unwrap();
 /// let text = String::from_utf8(out).unwrap();
 /// assert!(text.contains("\"type\":\"FeatureCollection\""));
 /// assert!(text.contains("-149.8000000")); // 7 decimals (1 cm)
@@ -273,7 +267,6 @@ fn push_feature(
 pub fn write_coastline_geojson<W: Write>(
     mut w: W,
     features: &[CoastlineFeature],
-    frame: &LocalFrame,
     meta: &CoastlineCollectionMeta,
     config: &CoastlineGeojsonConfig,
 ) -> io::Result<()> {
@@ -281,7 +274,7 @@ pub fn write_coastline_geojson<W: Write>(
     let prepared = features
         .iter()
         .enumerate()
-        .map(|(i, f)| prepare(i, f, frame))
+        .map(|(i, f)| prepare(i, f))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
     let bbox = prepared.iter().fold(None::<[f64; 4]>, |acc, f| {
@@ -315,9 +308,9 @@ pub fn write_coastline_geojson<W: Write>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geodesy::{lonlat_polygon_to_enu, Geodetic};
-    use geo::MapCoords;
+    use crate::geodesy::{enu_polygon_to_lonlat, lonlat_polygon_to_enu, Geodetic, LocalFrame};
     use geo::{polygon, Area, Winding};
+    use geo::{GeodesicArea, MapCoords};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -337,14 +330,30 @@ mod tests {
         }
     }
 
-    fn feature(name: &str, polygon_enu: Polygon<f64>) -> CoastlineFeature {
+    /// A feature of an ENU polygon in `frame`, georeferenced as the georef stage does.
+    fn feature(name: &str, polygon_enu: Polygon<f64>, frame: &LocalFrame) -> CoastlineFeature {
+        let polygon_lonlat = enu_polygon_to_lonlat(&polygon_enu, frame);
+        // The stage measures correctly wound outlines; these may be wound wrongly on purpose,
+        // or be broken on purpose (no figures then: `orient` needs finite coordinates).
+        let well_formed = std::iter::once(polygon_lonlat.exterior())
+            .chain(polygon_lonlat.interiors())
+            .all(|r| r.0.len() >= 4 && r.0.iter().all(|c| c.x.is_finite() && c.y.is_finite()));
+        let (geodesic_perimeter_m, geodesic_area_m2) = if well_formed {
+            polygon_lonlat
+                .orient(Direction::Default)
+                .geodesic_perimeter_area_unsigned()
+        } else {
+            (0.0, 0.0)
+        };
         CoastlineFeature {
             name: name.into(),
             area_m2: polygon_enu.unsigned_area(),
             coastline_length_m: 1.0,
             ruler_m: 1.0,
             cell_size_m: 0.5,
-            polygon_enu,
+            polygon_lonlat,
+            geodesic_area_m2,
+            geodesic_perimeter_m,
         }
     }
 
@@ -360,12 +369,11 @@ mod tests {
         Polygon::new(ext, vec![hole])
     }
 
-    fn write(features: &[CoastlineFeature], frame: &LocalFrame) -> String {
+    fn write(features: &[CoastlineFeature]) -> String {
         let mut out = Vec::new();
         write_coastline_geojson(
             &mut out,
             features,
-            frame,
             &meta(),
             &CoastlineGeojsonConfig::default(),
         )
@@ -388,13 +396,14 @@ mod tests {
     fn parses_with_right_winding_closure_bbox_and_decimals() {
         let f = frame(-17.53, -149.83);
         let islands = vec![
-            feature("main", wrongly_wound_island()),
+            feature("main", wrongly_wound_island(), &f),
             feature(
                 "islet <&>",
                 polygon![(x: 500.0, y: -40.0), (x: 560.0, y: -40.0), (x: 530.0, y: 10.0)],
+                &f,
             ),
         ];
-        let text = write(&islands, &f);
+        let text = write(&islands);
         if let Ok(path) = std::env::var("ATOLL_GEOJSON_OUT") {
             std::fs::write(path, &text).unwrap();
         }
@@ -423,7 +432,7 @@ mod tests {
             else {
                 panic!("not a polygon")
             };
-            assert_eq!(rings.len(), 1 + island.polygon_enu.interiors().len());
+            assert_eq!(rings.len(), 1 + island.polygon_lonlat.interiors().len());
             for (i, r) in rings.iter().enumerate() {
                 assert!(r.len() >= 4);
                 assert_eq!(r.first(), r.last(), "ring {i} not closed");
@@ -521,30 +530,33 @@ mod tests {
     #[test]
     fn deterministic_and_escaped() {
         let f = frame(10.0, 20.0);
-        let islands = vec![feature("a \"quoted\" \\ name\n", wrongly_wound_island())];
-        let a = write(&islands, &f);
-        assert_eq!(a, write(&islands, &f));
+        let islands = vec![feature(
+            "a \"quoted\" \\ name\n",
+            wrongly_wound_island(),
+            &f,
+        )];
+        let a = write(&islands);
+        assert_eq!(a, write(&islands));
         let fc = parse(&a);
         assert_eq!(
             fc.features[0].properties.as_ref().unwrap()["name"],
             "a \"quoted\" \\ name\n"
         );
         // Empty collection: valid, no bbox.
-        let empty = parse(&write(&[], &f));
+        let empty = parse(&write(&[]));
         assert!(empty.features.is_empty() && empty.bbox.is_none());
         // Non-finite figures become null, not invalid JSON.
-        let mut nan = feature("nan", wrongly_wound_island());
+        let mut nan = feature("nan", wrongly_wound_island(), &f);
         nan.coastline_length_m = f64::NAN;
-        let fc = parse(&write(&[nan], &f));
+        let fc = parse(&write(&[nan]));
         assert!(fc.features[0].properties.as_ref().unwrap()["coastline_length_m"].is_null());
     }
 
-    fn error_of(features: &[CoastlineFeature], f: &LocalFrame) -> CoastlineGeojsonError {
+    fn error_of(features: &[CoastlineFeature]) -> CoastlineGeojsonError {
         let mut out = Vec::new();
         let e = write_coastline_geojson(
             &mut out,
             features,
-            f,
             &meta(),
             &CoastlineGeojsonConfig::default(),
         )
@@ -563,29 +575,28 @@ mod tests {
         let nan = feature(
             "x",
             polygon![(x: 0.0, y: 0.0), (x: f64::NAN, y: 0.0), (x: 1.0, y: 1.0)],
+            &f,
         );
         assert!(matches!(
-            error_of(&[nan], &f),
+            error_of(&[nan]),
             CoastlineGeojsonError::NonFinite { feature: 0, .. }
         ));
-        let line = feature("x", polygon![(x: 0.0, y: 0.0), (x: 1.0, y: 0.0)]);
+        let line = feature("x", polygon![(x: 0.0, y: 0.0), (x: 1.0, y: 0.0)], &f);
         assert!(matches!(
-            error_of(&[line], &f),
+            error_of(&[line]),
             CoastlineGeojsonError::DegenerateRing { positions: 3, .. }
         ));
         // A 200 m square straddling 180°E.
         let am = frame(-16.8, 179.9995);
-        let sq = feature(
-            "taveuni",
-            polygon![(x: -100.0, y: 0.0), (x: 100.0, y: 0.0), (x: 100.0, y: 100.0), (x: -100.0, y: 100.0)],
-        );
-        let e = error_of(std::slice::from_ref(&sq), &am);
+        let sq_enu = polygon![(x: -100.0, y: 0.0), (x: 100.0, y: 0.0), (x: 100.0, y: 100.0), (x: -100.0, y: 100.0)];
+        let sq = feature("taveuni", sq_enu.clone(), &am);
+        let e = error_of(std::slice::from_ref(&sq));
         assert!(
             matches!(e, CoastlineGeojsonError::CrossesAntimeridian { .. }),
             "{e}"
         );
         // Unwrapped longitudes keep the polygon continuous, so its geodesic area is right.
-        let ll = enu_polygon_to_lonlat(&sq.polygon_enu, &am);
+        let ll = enu_polygon_to_lonlat(&sq_enu, &am);
         assert!((ll.geodesic_area_signed() / 20_000.0 - 1.0).abs() < 1e-3);
     }
 }

@@ -388,12 +388,14 @@ pub fn write_products(
             } else {
                 format!("{name} ({})", i + 1)
             },
-            polygon_enu: island.polygon.clone(),
+            polygon_lonlat: outline.lonlat.clone(),
             area_m2: island.area_m2,
             // The feature's length at the headline ruler, like report.json's coastline length.
             coastline_length_m: outline.ruler_length_m,
             ruler_m: coast.headline.ruler_m,
             cell_size_m: coast.cell_size_m,
+            geodesic_area_m2: outline.geodesic_area_m2,
+            geodesic_perimeter_m: outline.geodesic_perimeter_m,
         })
         .collect();
     let collection = CoastlineCollectionMeta {
@@ -405,7 +407,6 @@ pub fn write_products(
         write_coastline_geojson(
             w,
             &features,
-            &p.frame,
             &collection,
             &CoastlineGeojsonConfig::default(),
         )
