@@ -207,47 +207,83 @@ pub fn rotation_angle_deg(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
         .to_degrees()
 }
 
-/// The per-frame angles between aligned reconstructed and tracked cameras (both camera-to-ENU),
-/// with their median and maximum; an error when more than the allowed fraction of frames is
-/// turned by more than the limit.
-pub fn check_rotations(
-    aligned: &[Pose],
-    tracked: &[Pose],
-    cfg: &ConsistencyConfig,
-) -> Result<(Vec<f64>, f64, f64), ConsistencyError> {
-    let angles: Vec<f64> = aligned
-        .iter()
-        .zip(tracked)
-        .map(|(a, t)| rotation_angle_deg(&a.rotation, &t.rotation))
-        .collect();
-    let mut sorted = angles.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
-    let (worst_frame, worst) = angles
-        .iter()
-        .copied()
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or((0, 0.0));
-    if let Some(max_deg) = cfg.max_rotation_deg {
-        let disagreeing: Vec<usize> = angles
+/// The per-frame angles between aligned reconstructed and tracked cameras, with their median
+/// and worst, degrees.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotationAngles {
+    /// Angle of each frame, degrees.
+    pub angles_deg: Vec<f64>,
+    /// Median of `angles_deg`.
+    pub median_deg: f64,
+    /// The frame of the largest angle.
+    pub worst_frame: usize,
+    /// Largest of `angles_deg`.
+    pub worst_deg: f64,
+}
+
+impl RotationAngles {
+    /// Measures the angles between aligned reconstructed and tracked cameras (both
+    /// camera-to-ENU).
+    pub fn measure(aligned: &[Pose], tracked: &[Pose]) -> RotationAngles {
+        let angles_deg: Vec<f64> = aligned
+            .iter()
+            .zip(tracked)
+            .map(|(a, t)| rotation_angle_deg(&a.rotation, &t.rotation))
+            .collect();
+        let mut sorted = angles_deg.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median_deg = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+        let (worst_frame, worst_deg) = angles_deg
+            .iter()
+            .copied()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0, 0.0));
+        RotationAngles {
+            angles_deg,
+            median_deg,
+            worst_frame,
+            worst_deg,
+        }
+    }
+
+    /// An error when more than the allowed fraction of frames is turned by more than the limit.
+    pub fn check(&self, cfg: &ConsistencyConfig) -> Result<(), ConsistencyError> {
+        let Some(max_deg) = cfg.max_rotation_deg else {
+            return Ok(());
+        };
+        let disagreeing: Vec<usize> = self
+            .angles_deg
             .iter()
             .enumerate()
             .filter(|(_, a)| a.is_nan() || **a > max_deg)
             .map(|(i, _)| i)
             .collect();
-        if disagreeing.len() as f64 > cfg.max_disagreeing_fraction * angles.len() as f64 {
+        if disagreeing.len() as f64 > cfg.max_disagreeing_fraction * self.angles_deg.len() as f64 {
             return Err(ConsistencyError::RotationsDisagree {
-                frames: angles.len(),
+                frames: self.angles_deg.len(),
                 disagreeing,
                 max_deg,
-                median_deg: median,
-                worst_frame,
-                worst_deg: worst,
+                median_deg: self.median_deg,
+                worst_frame: self.worst_frame,
+                worst_deg: self.worst_deg,
             });
         }
+        Ok(())
     }
-    Ok((angles, median, worst))
+}
+
+/// The per-frame angles between aligned reconstructed and tracked cameras (both camera-to-ENU),
+/// with their median and maximum; an error when more than the allowed fraction of frames is
+/// turned by more than the limit ([`RotationAngles::measure`] then [`RotationAngles::check`]).
+pub fn check_rotations(
+    aligned: &[Pose],
+    tracked: &[Pose],
+    cfg: &ConsistencyConfig,
+) -> Result<(Vec<f64>, f64, f64), ConsistencyError> {
+    let r = RotationAngles::measure(aligned, tracked);
+    r.check(cfg)?;
+    Ok((r.angles_deg, r.median_deg, r.worst_deg))
 }
 
 /// The vertical field of view of intrinsics `[fx, fy, cx, cy]` whose principal point is at the

@@ -17,7 +17,7 @@ use crate::area::{
 use crate::camera::{Camera, Intrinsics, Pose};
 use crate::cloud::PointCloud;
 use crate::consistency::{
-    check_alignment, check_fov, check_rotations, Consistency, ConsistencyConfig, ConsistencyError,
+    check_alignment, check_fov, Consistency, ConsistencyConfig, ConsistencyError,
 };
 use crate::drift::{correct_points, local_similarities, residuals, DriftConfig, DriftReport};
 use crate::geodesy::{Geodetic, LocalFrame};
@@ -545,27 +545,16 @@ fn cross_check(
     ) {
         accept(e)?;
     }
-    let (rotation_deg, rotation_median_deg, rotation_max_deg) =
-        match check_rotations(aligned, tracked, cfg) {
-            Ok(r) => r,
-            Err(e) => {
-                accept(e)?;
-                check_rotations(
-                    aligned,
-                    tracked,
-                    &ConsistencyConfig {
-                        max_rotation_deg: None,
-                        ..*cfg
-                    },
-                )?
-            }
-        };
+    let rotations = crate::consistency::RotationAngles::measure(aligned, tracked);
+    if let Err(e) = rotations.check(cfg) {
+        accept(e)?;
+    }
     Ok(Consistency {
         orbit_radius_m,
         alignment_rmse_fraction: alignment.rmse_m / orbit_radius_m,
-        rotation_deg,
-        rotation_median_deg,
-        rotation_max_deg,
+        rotation_deg: rotations.angles_deg,
+        rotation_median_deg: rotations.median_deg,
+        rotation_max_deg: rotations.worst_deg,
         fov_vertical_deg: None,
         accepted_failures,
     })
