@@ -462,3 +462,16 @@ pub(crate) fn commit_model_run(
     output.commit()?;
     Ok(record)
 }
+
+/// An error and its causes on one line, `outer: inner: ...`, as the binary prints them (and as
+/// an atlas records a failed island).
+pub fn error_chain(err: &dyn std::error::Error) -> String {
+    let mut text = err.to_string();
+    let mut source = err.source();
+    while let Some(s) = source {
+        text.push_str(": ");
+        text.push_str(&s.to_string());
+        source = s.source();
+    }
+    text
+}

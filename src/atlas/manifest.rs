@@ -377,7 +377,7 @@ mod tests {
         ];
         for (text, want) in csv_cases {
             let err = parse_manifest(text, ManifestFormat::Csv, Path::new(".")).unwrap_err();
-            let chain = crate::pipeline::atlas::error_chain(&err);
+            let chain = crate::pipeline::error_chain(&err);
             assert!(chain.contains(want), "{text:?}: {chain}");
         }
     }

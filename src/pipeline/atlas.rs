@@ -187,18 +187,6 @@ pub(crate) fn read_json(path: &Path) -> Result<serde_json::Value, JsonFileError>
     })
 }
 
-/// An error and its causes on one line, `outer: inner: ...`, as the binary prints them.
-pub fn error_chain(err: &dyn std::error::Error) -> String {
-    let mut text = err.to_string();
-    let mut source = err.source();
-    while let Some(s) = source {
-        text.push_str(": ");
-        text.push_str(&s.to_string());
-        source = s.source();
-    }
-    text
-}
-
 /// What the workers share.
 pub(crate) struct Job<'a> {
     pub(crate) dir: &'a Path,
@@ -236,16 +224,8 @@ pub fn run_atlas(
         .iter()
         .filter(|e| config.shard.owns(e.position))
         .collect();
-    let lock = OutputLock::acquire_inside(dir).map_err(|source| AtlasError::Lock {
-        what: "locking the atlas folder",
-        source,
-    })?;
+    let lock = lock_atlas(dir, "locking the atlas folder")?;
     let islands_dir = dir.join("islands");
-    std::fs::create_dir_all(&islands_dir).map_err(|source| AtlasError::Folder {
-        what: "create",
-        path: islands_dir.clone(),
-        source,
-    })?;
     // Under the atlas lock no other atlas writes here: island locks still lying about were
     // left by a killed run.
     let stale = remove_stale_locks(&islands_dir);
@@ -285,6 +265,19 @@ pub fn run_atlas(
     };
     write_atlas(&lock, &record)?;
     Ok(record)
+}
+
+/// Locks the atlas folder `dir` (`what` says which, in an error) and creates its `islands/`.
+pub(crate) fn lock_atlas(dir: &Path, what: &'static str) -> Result<OutputLock, AtlasError> {
+    let lock =
+        OutputLock::acquire_inside(dir).map_err(|source| AtlasError::Lock { what, source })?;
+    let islands = dir.join("islands");
+    std::fs::create_dir_all(&islands).map_err(|source| AtlasError::Folder {
+        what: "create",
+        path: islands,
+        source,
+    })?;
+    Ok(lock)
 }
 
 /// Runs every entry on the configured number of worker threads; rows in entry order.

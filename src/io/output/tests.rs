@@ -12,14 +12,7 @@ fn names(dir: &Path) -> Vec<String> {
 
 /// An error and its causes, as the binary prints them.
 pub(super) fn chain(err: &dyn std::error::Error) -> String {
-    let mut text = err.to_string();
-    let mut source = err.source();
-    while let Some(s) = source {
-        text.push_str(": ");
-        text.push_str(&s.to_string());
-        source = s.source();
-    }
-    text
+    crate::pipeline::error_chain(err)
 }
 
 #[test]

@@ -1,12 +1,14 @@
 //! One island of an atlas: skipped when done, measured or planned into a partial folder that
 //! is committed whole, or recorded as failed.
 
-use super::{error_chain, now_ns, read_json, Job, JsonFileError};
+use super::{now_ns, read_json, Job, JsonFileError};
 use crate::atlas::{fnv1a64, Entry, IslandRow, Source, Status};
 use crate::gazetteer::{Gazetteer, LocateError};
 use crate::io::esp::{write_esp, EspError, EspProject};
 use crate::io::output::{write_file_atomic, OutputError, StagedFolder};
-use crate::pipeline::{find_tracking, measure_scene, RunError, SceneError, ScenePaths, Silent};
+use crate::pipeline::{
+    error_chain, find_tracking, measure_scene, RunError, SceneError, ScenePaths, Silent,
+};
 use crate::plan::{plan_orbit, PlanConfig, PlanError, Site};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -47,7 +49,7 @@ enum IslandError {
     Measure {
         scene: PathBuf,
         #[source]
-        source: MeasureFailure,
+        source: Box<MeasureFailure>,
     },
     /// The place of a planned island is not in the gazetteer.
     #[error("looking up {query:?}")]
@@ -175,7 +177,7 @@ fn measure_island(
         // Dropping `staged` removes the partial folder.
         return Err(IslandError::Measure {
             scene: scene.to_path_buf(),
-            source,
+            source: Box::new(source),
         });
     }
     let report = read_json(&work.join("report.json"))?;

@@ -99,16 +99,8 @@ fn copy_island(from: &Path, target: &Path) -> Result<(), AtlasError> {
 /// copied in (a done island wins over a failed one of the same slug) and the atlas files are
 /// written from the joined rows, in manifest order. Returns the joined record.
 pub fn merge_atlases(shards: &[PathBuf], out: &Path) -> Result<AtlasRecord, AtlasError> {
-    let lock = OutputLock::acquire_inside(out).map_err(|source| AtlasError::Lock {
-        what: "locking the merged atlas folder",
-        source,
-    })?;
+    let lock = super::lock_atlas(out, "locking the merged atlas folder")?;
     let out_islands = out.join("islands");
-    std::fs::create_dir_all(&out_islands).map_err(|source| AtlasError::Folder {
-        what: "create",
-        path: out_islands.clone(),
-        source,
-    })?;
     let mut merged: Vec<(PositionedRow, PathBuf)> = Vec::new();
     let mut manifests = Vec::new();
     for shard in shards {
