@@ -1,5 +1,6 @@
 //! Atlases of many islands: the pure parts of `atoll atlas` (manifest parsing, shard selection,
-//! the per-island summary and the atlas pages). Files, threads and clap live in the binary.
+//! the per-island summary and the atlas pages). Files, threads, resume and partial folders are
+//! the engine's, [`crate::pipeline::atlas`].
 
 pub mod manifest;
 pub mod shard;

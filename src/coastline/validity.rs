@@ -1,4 +1,8 @@
-//! OGC validity of a polygon set (geo 0.29 has no `Validation` trait, so it is checked here).
+//! OGC validity of a polygon set, checked here rather than with geo's `Validation` trait (geo
+//! 0.30; atoll is on 0.29): that trait follows OGC in letting rings touch at a point, while the
+//! smoother's fallback ([`problem_rings`]) needs every ring that touches or crosses another,
+//! named by polygon and ring, and the tracer's check refuses touching rings outright. Moving to
+//! it would change which rings are re-smoothed, hence the coastline's figures.
 //!
 //! A set is valid when every ring is closed, finite and has no repeated consecutive point; no
 //! two segments of any rings meet except consecutive segments of one ring at their shared vertex
