@@ -17,6 +17,18 @@
 //! central meridian 173° E and false origin (1 600 000 m, 10 000 000 m), k0 = 0.9996. EPSG:2263
 //! is the Lambert Conformal Conic (2SP) of [`lcc`] in US survey feet (1 ft = 1200/3937 m).
 //!
+//! **Any other CRS** needs PROJ: built with the cargo feature `proj`
+//! (`cargo build --release --features proj`; PROJ is compiled from source, which needs cmake, a
+//! C++ compiler, sqlite3 and libsqlite3-dev), [`Crs::from_epsg`] and [`Crs::from_prj_wkt`] hand
+//! every code or WKT the list above lacks to PROJ ([`Crs::Proj`], see `proj`), and the
+//! conversions go through PROJ's database. The CRSs above keep their pure-Rust conversion in
+//! both builds; the two agree to well under a millimetre (tests/crs_proj.rs). Without the
+//! feature such a CRS is refused with [`CrsError::UnsupportedEpsg`] or
+//! [`CrsError::UnrecognisedWkt`], which say so.
+//!
+//! **Products.** The rasters and the point cloud are written in a projected CRS in metres with
+//! an EPSG code ([`Crs::for_products`]); geographic CRSs and feet are refused there.
+//!
 //! ```
 //! use atoll::crs::Crs;
 //! // Liberty Island in EPSG:2263 (US survey feet) → WGS 84 degrees (PROJ 9.4 / pyproj 3.7).
@@ -26,6 +38,9 @@
 //! ```
 
 pub mod lcc;
+#[cfg(feature = "proj")]
+pub mod proj;
+pub mod wkt;
 
 use crate::utm::{self, UtmZone};
 use lcc::Lcc2sp;
@@ -55,7 +70,7 @@ const NZTM_CARRIER: UtmZone = UtmZone {
 };
 
 /// A supported coordinate reference system.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Crs {
     /// WGS 84 longitude/latitude in degrees (EPSG:4326 in x = longitude order, OGC CRS84).
     Wgs84LonLat,
@@ -65,17 +80,41 @@ pub enum Crs {
     Nztm2193,
     /// NAD83 / New York Long Island (ftUS) (EPSG:2263), US survey feet.
     NyLongIsland2263,
+    /// Any other CRS, through PROJ (cargo feature `proj`).
+    #[cfg(feature = "proj")]
+    Proj(Box<proj::ProjCrs>),
 }
+
+/// What building atoll with PROJ takes, for messages.
+const NEEDS_PROJ: &str = "build atoll with the `proj` feature for any CRS (cargo build --release --features proj; it compiles PROJ, which needs cmake, a C++ compiler, sqlite3 and libsqlite3-dev)";
 
 /// A CRS that is not supported, or a `.prj` that names none.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CrsError {
-    /// An EPSG code outside the supported set.
-    #[error("EPSG:{0} is not supported; supported are EPSG:4326 (also 4269, 4167), 326zz/327zz (WGS 84 / UTM), 2193 (NZTM) and 2263 (NY Long Island ftUS): reproject the reference with ogr2ogr -t_srs EPSG:4326")]
+    /// An EPSG code outside the pure-Rust set, in a build without PROJ.
+    #[error("EPSG:{0} is not one of the CRSs this build converts without PROJ (EPSG:4326, also 4269, 4167; 326zz/327zz, WGS 84 / UTM; 2193, NZTM; 2263, NY Long Island ftUS): {NEEDS_PROJ}, or reproject the file to EPSG:4326 (ogr2ogr -t_srs EPSG:4326)")]
     UnsupportedEpsg(u32),
-    /// WKT that names no supported CRS.
-    #[error("the CRS {0:?} is not supported; name the CRS by its EPSG code instead, or reproject the reference with ogr2ogr -t_srs EPSG:4326")]
+    /// WKT that names no supported CRS (in a build without PROJ).
+    #[error("the CRS {0:?} is not one this build recognises without PROJ; name the CRS by its EPSG code instead, {NEEDS_PROJ}, or reproject the file to EPSG:4326 (ogr2ogr -t_srs EPSG:4326)")]
     UnrecognisedWkt(String),
+    /// PROJ could not resolve or convert the CRS.
+    #[cfg(feature = "proj")]
+    #[error(transparent)]
+    Proj(#[from] proj::ProjCrsError),
+    /// A geographic CRS where the products need a projection.
+    #[error("{0} is geographic (degrees); the rasters and the point cloud need a projected CRS in metres, e.g. the site's UTM zone or a national grid such as EPSG:32118")]
+    Geographic(String),
+    /// A projected CRS whose unit is not the metre.
+    #[error("{crs} is in units of {unit_m} m, not metres; the rasters and the point cloud are written in metres: choose a metre CRS (e.g. EPSG:32118 instead of 2263)")]
+    NotMetres {
+        /// The CRS, in words.
+        crs: String,
+        /// Metres per unit.
+        unit_m: f64,
+    },
+    /// A CRS without an EPSG code where one is needed (the GeoTIFF keys name it).
+    #[error("{0} has no EPSG code; the products name their CRS by EPSG code: give one as EPSG:N")]
+    NoEpsg(String),
     /// Text that is not `EPSG:N`.
     #[error("{0:?} is not a CRS code; write EPSG:N, e.g. EPSG:2193")]
     BadCode(String),
@@ -87,16 +126,51 @@ impl Crs {
     /// ```
     /// use atoll::crs::Crs;
     /// assert_eq!(Crs::from_epsg(2193), Ok(Crs::Nztm2193));
-    /// assert!(Crs::from_epsg(3857).is_err());
+    /// assert!(Crs::from_epsg(999_999).is_err()); // no such code, with or without PROJ
     /// ```
+    ///
+    /// Codes outside the pure-Rust list go to PROJ with the `proj` feature and are refused
+    /// ([`CrsError::UnsupportedEpsg`]) without it.
     pub fn from_epsg(epsg: u32) -> Result<Crs, CrsError> {
         match epsg {
             4326 | 4269 | 4167 | 4979 => Ok(Crs::Wgs84LonLat),
             2193 => Ok(Crs::Nztm2193),
             2263 => Ok(Crs::NyLongIsland2263),
-            _ => UtmZone::from_epsg(epsg)
-                .map(Crs::Utm)
-                .ok_or(CrsError::UnsupportedEpsg(epsg)),
+            _ => match UtmZone::from_epsg(epsg) {
+                Some(zone) => Ok(Crs::Utm(zone)),
+                None => {
+                    Crs::through_proj(&format!("EPSG:{epsg}"), || CrsError::UnsupportedEpsg(epsg))
+                }
+            },
+        }
+    }
+
+    /// `definition` resolved by PROJ (feature `proj`); without the feature, `refused()`.
+    #[cfg(feature = "proj")]
+    fn through_proj(
+        definition: &str,
+        _refused: impl FnOnce() -> CrsError,
+    ) -> Result<Crs, CrsError> {
+        Ok(Crs::Proj(Box::new(proj::ProjCrs::new(definition)?)))
+    }
+
+    /// `definition` resolved by PROJ (feature `proj`); without the feature, `refused()`.
+    #[cfg(not(feature = "proj"))]
+    fn through_proj(
+        _definition: &str,
+        refused: impl FnOnce() -> CrsError,
+    ) -> Result<Crs, CrsError> {
+        Err(refused())
+    }
+
+    /// The CRS of an EPSG code in the pure-Rust list.
+    fn builtin_epsg(epsg: u32) -> Option<Crs> {
+        match UtmZone::from_epsg(epsg) {
+            Some(zone) => Some(Crs::Utm(zone)),
+            None => match epsg {
+                4326 | 4269 | 4167 | 4979 | 2193 | 2263 => Crs::from_epsg(epsg).ok(),
+                _ => None,
+            },
         }
     }
 
@@ -118,19 +192,120 @@ impl Crs {
         Crs::from_epsg(n)
     }
 
-    /// The EPSG code (4326 for [`Crs::Wgs84LonLat`]).
+    /// The EPSG code (4326 for [`Crs::Wgs84LonLat`]); `None` for a WKT without one.
     ///
     /// ```
     /// use atoll::crs::Crs;
-    /// assert_eq!(Crs::NyLongIsland2263.epsg(), 2263);
+    /// assert_eq!(Crs::NyLongIsland2263.epsg(), Some(2263));
     /// ```
-    pub fn epsg(&self) -> u32 {
+    pub fn epsg(&self) -> Option<u32> {
         match self {
-            Crs::Wgs84LonLat => 4326,
-            Crs::Utm(z) => z.epsg(),
-            Crs::Nztm2193 => 2193,
-            Crs::NyLongIsland2263 => 2263,
+            Crs::Wgs84LonLat => Some(4326),
+            Crs::Utm(z) => Some(z.epsg()),
+            Crs::Nztm2193 => Some(2193),
+            Crs::NyLongIsland2263 => Some(2263),
+            #[cfg(feature = "proj")]
+            Crs::Proj(p) => p.epsg,
         }
+    }
+
+    /// The CRS in words for messages and reports: `EPSG:2193 (NZGD2000 / …)`, or its name alone
+    /// when it has no EPSG code.
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// assert_eq!(Crs::Wgs84LonLat.label(), "EPSG:4326 (WGS 84)");
+    /// ```
+    pub fn label(&self) -> String {
+        match self.epsg() {
+            Some(code) => format!("EPSG:{code} ({})", self.name()),
+            None => format!("{} (no EPSG code)", self.name()),
+        }
+    }
+
+    /// Its WKT 1 (GDAL flavour), for a LAS WKT VLR or a QGIS project.
+    ///
+    /// ```
+    /// use atoll::crs::Crs;
+    /// assert!(Crs::Nztm2193.wkt().ends_with(r#"AUTHORITY["EPSG","2193"]]"#));
+    /// ```
+    pub fn wkt(&self) -> String {
+        match self {
+            Crs::Wgs84LonLat => wkt::WGS84_WKT.to_string(),
+            Crs::Utm(z) => z.wkt(),
+            Crs::Nztm2193 => wkt::NZTM_2193_WKT.to_string(),
+            Crs::NyLongIsland2263 => wkt::NY_LONG_ISLAND_2263_WKT.to_string(),
+            #[cfg(feature = "proj")]
+            Crs::Proj(p) => p.wkt.clone(),
+        }
+    }
+
+    /// Its PROJ string where atoll knows one without PROJ (for QGIS, which reads the WKT first);
+    /// `None` for a CRS resolved by PROJ.
+    pub fn proj4(&self) -> Option<String> {
+        match self {
+            Crs::Wgs84LonLat => Some(wkt::WGS84_PROJ4.to_string()),
+            Crs::Utm(z) => Some(format!(
+                "+proj=utm +zone={}{} +datum=WGS84 +units=m +no_defs",
+                z.number,
+                if z.north { "" } else { " +south" }
+            )),
+            Crs::Nztm2193 => Some(wkt::NZTM_2193_PROJ4.to_string()),
+            Crs::NyLongIsland2263 => Some(wkt::NY_LONG_ISLAND_2263_PROJ4.to_string()),
+            #[cfg(feature = "proj")]
+            Crs::Proj(_) => None,
+        }
+    }
+
+    /// Whether its coordinates are longitude/latitude degrees.
+    pub fn is_geographic(&self) -> bool {
+        match self {
+            Crs::Wgs84LonLat => true,
+            #[cfg(feature = "proj")]
+            Crs::Proj(p) => p.geographic,
+            _ => false,
+        }
+    }
+
+    /// Metres per unit of its projected axes; `None` for a geographic CRS.
+    ///
+    /// ```
+    /// use atoll::crs::{Crs, US_SURVEY_FOOT_M};
+    /// assert_eq!(Crs::NyLongIsland2263.unit_m(), Some(US_SURVEY_FOOT_M));
+    /// ```
+    pub fn unit_m(&self) -> Option<f64> {
+        match self {
+            Crs::Wgs84LonLat => None,
+            Crs::Utm(_) | Crs::Nztm2193 => Some(1.0),
+            Crs::NyLongIsland2263 => Some(US_SURVEY_FOOT_M),
+            #[cfg(feature = "proj")]
+            Crs::Proj(p) => p.unit_m,
+        }
+    }
+
+    /// This CRS if the products (rasters, point cloud) can be written in it: projected, in
+    /// metres, with an EPSG code.
+    ///
+    /// ```
+    /// use atoll::crs::{Crs, CrsError};
+    /// assert!(Crs::Nztm2193.for_products().is_ok());
+    /// assert!(matches!(Crs::Wgs84LonLat.for_products(), Err(CrsError::Geographic(_))));
+    /// assert!(matches!(Crs::NyLongIsland2263.for_products(), Err(CrsError::NotMetres { .. })));
+    /// ```
+    pub fn for_products(self) -> Result<Crs, CrsError> {
+        let unit_m = self
+            .unit_m()
+            .ok_or_else(|| CrsError::Geographic(self.label()))?;
+        if (unit_m - 1.0).abs() > 1e-12 {
+            return Err(CrsError::NotMetres {
+                crs: self.label(),
+                unit_m,
+            });
+        }
+        if self.epsg().is_none() {
+            return Err(CrsError::NoEpsg(self.label()));
+        }
+        Ok(self)
     }
 
     /// The CRS's name as EPSG spells it.
@@ -145,6 +320,8 @@ impl Crs {
             Crs::Utm(z) => z.name(),
             Crs::Nztm2193 => "NZGD2000 / New Zealand Transverse Mercator 2000".to_string(),
             Crs::NyLongIsland2263 => "NAD83 / New York Long Island (ftUS)".to_string(),
+            #[cfg(feature = "proj")]
+            Crs::Proj(p) => p.name.clone(),
         }
     }
 
@@ -156,9 +333,20 @@ impl Crs {
     /// ```
     /// use atoll::crs::Crs;
     /// let prj = r#"PROJCS["WGS_1984_UTM_Zone_18N",GEOGCS["GCS_WGS_1984",DATUM["D_WGS_1984",SPHEROID["WGS_1984",6378137.0,298.257223563]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]],PROJECTION["Transverse_Mercator"],PARAMETER["False_Easting",500000.0],PARAMETER["False_Northing",0.0],PARAMETER["Central_Meridian",-75.0],PARAMETER["Scale_Factor",0.9996],PARAMETER["Latitude_Of_Origin",0.0],UNIT["Meter",1.0]]"#;
-    /// assert_eq!(Crs::from_prj_wkt(prj).unwrap().epsg(), 32618);
+    /// assert_eq!(Crs::from_prj_wkt(prj).unwrap().epsg(), Some(32618));
     /// ```
+    ///
+    /// A WKT none of these match goes to PROJ with the `proj` feature (any projection PROJ reads)
+    /// and is refused ([`CrsError::UnrecognisedWkt`]) without it.
     pub fn from_prj_wkt(wkt: &str) -> Result<Crs, CrsError> {
+        match Crs::recognise_wkt(wkt) {
+            Ok(crs) => Ok(crs),
+            Err(refused) => Crs::through_proj(wkt.trim(), || refused),
+        }
+    }
+
+    /// [`Crs::from_prj_wkt`] without PROJ.
+    fn recognise_wkt(wkt: &str) -> Result<Crs, CrsError> {
         let upper = wkt.to_ascii_uppercase();
         let flat: String = upper
             .chars()
@@ -170,7 +358,7 @@ impl Crs {
         let unrecognised = || CrsError::UnrecognisedWkt(head.clone());
         // An outermost EPSG authority names the CRS itself (inner ones name datum, units…).
         if let Some(code) = outer_epsg(&upper) {
-            if let Ok(crs) = Crs::from_epsg(code) {
+            if let Some(crs) = Crs::builtin_epsg(code) {
                 return Ok(crs);
             }
         }
@@ -222,7 +410,8 @@ impl Crs {
     }
 
     /// Projected (or geographic) coordinates in this CRS's units → WGS 84 longitude and latitude,
-    /// degrees. For [`Crs::Wgs84LonLat`] the input is returned as is.
+    /// degrees. For [`Crs::Wgs84LonLat`] the input is returned as is. Through PROJ, a point PROJ
+    /// cannot convert gives NaN.
     ///
     /// ```
     /// use atoll::crs::Crs;
@@ -246,6 +435,8 @@ impl Crs {
             Crs::NyLongIsland2263 => {
                 NY_LONG_ISLAND.inverse(x * US_SURVEY_FOOT_M, y * US_SURVEY_FOOT_M)
             }
+            #[cfg(feature = "proj")]
+            Crs::Proj(p) => p.to_lonlat(x, y),
         }
     }
 
@@ -270,6 +461,8 @@ impl Crs {
                 let (e, n) = NY_LONG_ISLAND.forward(lon_deg, lat_deg);
                 (e / US_SURVEY_FOOT_M, n / US_SURVEY_FOOT_M)
             }
+            #[cfg(feature = "proj")]
+            Crs::Proj(p) => p.from_lonlat(lon_deg, lat_deg),
         }
     }
 }

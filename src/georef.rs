@@ -1,12 +1,13 @@
 //! The georeferencing stage: a [`Measurement`] (island points in local ENU metres) → the
-//! [`Products`] every GIS writer encodes: coastline polygons in ENU, WGS 84 and UTM, their
-//! figures, the UTM rasters and the island points above the observed sea surface.
+//! [`Products`] every GIS writer encodes: coastline polygons in ENU, WGS 84 and the products'
+//! projected CRS (the UTM zone by default, [`GeorefConfig::crs`]), their figures, the rasters
+//! and the island points above the observed sea surface in that CRS.
 //!
 //! ```text
 //! Measurement ─coverage grid─trace→ Coastline (ENU) ─exact ENU→WGS 84→ lon/lat polygons, geodesic figures
 //!             ─votes of the points inside─retain_rings→ only holes the masks call water, parts they call land
 //!             ─island points─find_outliers→ clean points
-//!             ─clean points + coastline─build_rasters→ UTM polygons, heights, footprint, orthophoto, points
+//!             ─clean points + coastline─build_rasters→ projected polygons, heights, footprint, orthophoto, points
 //! ```
 //!
 //! Floaters and isolated points are removed from the island points before the rasters and the
@@ -27,10 +28,10 @@ use crate::coastline::{
 };
 
 use crate::cloud::outliers::{find_outliers, OutlierConfig, OutlierStats};
+use crate::crs::Crs;
 use crate::geodesy::{enu_polygon_to_lonlat, LocalFrame};
 use crate::measure::Measurement;
 use crate::raster::{GridSpec, Raster};
-use crate::utm::UtmZone;
 use classify::{classify_points, ClassifyConfig, PointClass};
 use geo::orient::{Direction, Orient};
 use geo::{GeodesicArea, Polygon};
@@ -41,7 +42,10 @@ use rasters::{build_rasters, Rasters, RastersConfig, RastersError};
 pub struct GeorefConfig {
     /// Coastline tracing; its `target_area_m2` is set to the measurement's headline area.
     pub coastline: CoastlineConfig,
-    /// Raster cell side in UTM metres; `None` takes the paper's adaptive cell
+    /// The CRS of the rasters, projected polygons and points: projected, in metres, with an EPSG
+    /// code ([`Crs::for_products`]); `None` takes the WGS 84 / UTM zone of the site.
+    pub crs: Option<Crs>,
+    /// Raster cell side in metres of the products' CRS; `None` takes the paper's adaptive cell
     /// `max(2·d_avg, 0.05 m)` rounded to the centimetre.
     pub raster_cell_size_m: Option<f64>,
     /// Fill footprint cells without points by natural-neighbour interpolation (default true;
@@ -60,6 +64,7 @@ impl Default for GeorefConfig {
     fn default() -> Self {
         GeorefConfig {
             coastline: CoastlineConfig::default(),
+            crs: None,
             raster_cell_size_m: None,
             fill_gaps: true,
             rings: RingEvidenceConfig::default(),
@@ -95,8 +100,8 @@ pub struct IslandOutline {
     /// The polygon in lon/lat degrees (WGS 84; x longitude, y latitude), exterior
     /// counter-clockwise and holes clockwise (RFC 7946).
     pub lonlat: Polygon<f64>,
-    /// The polygon in UTM metres of [`Products::zone`].
-    pub utm: Polygon<f64>,
+    /// The polygon in metres of [`Products::crs`].
+    pub projected: Polygon<f64>,
     /// Planar length of all its rings at the coastline's headline ruler, metres.
     pub ruler_length_m: f64,
     /// Area on the WGS 84 ellipsoid, m².
@@ -120,36 +125,42 @@ pub struct Products {
     pub geodesic_perimeter_m: f64,
     /// The observed sea surface, the datum of every height.
     pub datum: HeightDatum,
-    /// UTM rasters (heights above `datum`, footprint, orthophoto) and the island points in UTM
-    /// with heights above `datum`; its `zone` is the CRS of every UTM value here.
+    /// Rasters (heights above `datum`, footprint, orthophoto) and the island points with heights
+    /// above `datum`; its `crs` is the CRS of every projected value here.
     pub rasters: Rasters,
-    /// Colours of the island points, in the order of `rasters.points_utm`.
+    /// Colours of the island points, in the order of `rasters.points_xy`.
     pub island_colors: Option<Vec<[u8; 3]>>,
     /// Every hole and separate part the trace gave, with whether it stands (ENU metres).
     pub rings: Vec<RingVerdict>,
     /// The outlier removal that ran on the island points, and what it removed (`None`: off).
     pub outliers: Option<(OutlierConfig, OutlierStats)>,
-    /// ASPRS class of each island point, in the order of `rasters.points_utm`
+    /// ASPRS class of each island point, in the order of `rasters.points_xy`
     /// ([`classify::classify_points`]).
     pub point_classes: Vec<PointClass>,
 }
 
 impl Products {
-    /// The UTM zone of the rasters, polygons and points (CRS EPSG `zone().epsg()`).
-    pub fn zone(&self) -> UtmZone {
-        self.rasters.zone
+    /// The projected CRS of the rasters, polygons and points (metres, with an EPSG code).
+    pub fn crs(&self) -> &Crs {
+        &self.rasters.crs
+    }
+
+    /// The EPSG code of [`Products::crs`].
+    pub fn epsg(&self) -> u32 {
+        // `Crs::for_products` let only CRSs with a code through.
+        self.rasters.crs.epsg().unwrap_or_default()
     }
 }
 
 /// Georeferences a measurement: traces the coastline on the robust area's coverage grid (at the
-/// iso level whose area equals the headline area), converts it exactly to WGS 84 and UTM, and
-/// builds the UTM rasters and points with heights above the observed sea surface ([`sea_surface`]).
+/// iso level whose area equals the headline area), converts it exactly to WGS 84 and the
+/// products' CRS, and builds the rasters and points with heights above the observed sea surface ([`sea_surface`]).
 ///
 /// ```no_run
 /// # fn demo(m: &atoll::measure::Measurement) -> Result<(), atoll::georef::GeorefError> {
 /// use atoll::georef::{georeference, GeorefConfig};
 /// let p = georeference(m, &GeorefConfig::default())?;
-/// println!("{:.0} m² on the WGS 84 ellipsoid, rasters in EPSG:{}", p.geodesic_area_m2, p.zone().epsg());
+/// println!("{:.0} m² on the WGS 84 ellipsoid, rasters in EPSG:{}", p.geodesic_area_m2, p.epsg());
 /// # Ok(()) }
 /// ```
 pub fn georeference(m: &Measurement, cfg: &GeorefConfig) -> Result<Products, GeorefError> {
@@ -200,23 +211,24 @@ pub fn georeference(m: &Measurement, cfg: &GeorefConfig) -> Result<Products, Geo
         datum.offset_m,
         &RastersConfig {
             cell_size_m: cell,
+            crs: cfg.crs.clone(),
             fill_gaps: cfg.fill_gaps,
             ..RastersConfig::default()
         },
     )?;
-    let point_classes = classify_points(&rasters.points_utm, &rasters.footprint, &cfg.classify);
+    let point_classes = classify_points(&rasters.points_xy, &rasters.footprint, &cfg.classify);
     let ruler_m = coastline.headline.ruler_m;
     let islands: Vec<IslandOutline> = coastline
         .islands
         .iter()
-        .zip(&rasters.coastline_utm.0)
-        .map(|(i, utm)| {
+        .zip(&rasters.coastline_xy.0)
+        .map(|(i, projected)| {
             let lonlat = enu_polygon_to_lonlat(&i.polygon, &frame);
             let (geodesic_perimeter_m, geodesic_area_m2) =
                 lonlat.geodesic_perimeter_area_unsigned();
             IslandOutline {
                 lonlat: lonlat.orient(Direction::Default),
-                utm: utm.clone(),
+                projected: projected.clone(),
                 ruler_length_m: std::iter::once(i.polygon.exterior())
                     .chain(i.polygon.interiors())
                     .map(|ring| divider_length(ring, ruler_m).1)

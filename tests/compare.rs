@@ -21,13 +21,20 @@ fn liberty() -> MultiPolygon<f64> {
     read_outline_file(&repo_root().join("samples/liberty/outline.geojson")).unwrap()
 }
 
-/// Writes `mp` (lon/lat) projected into `crs` as a Shapefile with a NAME attribute and a .prj.
-fn write_shapefile(path: &Path, mp: &MultiPolygon<f64>, crs: Crs, name: &str, prj: &str) {
+/// Writes `mp` (lon/lat) through `project` (lon, lat → x, y) as a Shapefile with a NAME
+/// attribute and a .prj.
+fn write_shapefile(
+    path: &Path,
+    mp: &MultiPolygon<f64>,
+    project: impl Fn(f64, f64) -> (f64, f64),
+    name: &str,
+    prj: &str,
+) {
     let ring = |r: &LineString<f64>, clockwise: bool| {
         let mut pts: Vec<shapefile::Point> = r
             .coords()
             .map(|c| {
-                let (x, y) = crs.from_lonlat(c.x, c.y);
+                let (x, y) = project(c.x, c.y);
                 shapefile::Point::new(x, y)
             })
             .collect();
@@ -70,7 +77,7 @@ fn liberty_against_itself_in_ny_state_plane_feet() {
     write_shapefile(
         &shp,
         &liberty(),
-        Crs::NyLongIsland2263,
+        |lon, lat| Crs::NyLongIsland2263.from_lonlat(lon, lat),
         "Liberty Island",
         NY_PRJ,
     );
@@ -136,6 +143,98 @@ fn liberty_against_itself_in_ny_state_plane_feet() {
         "{}",
         none.stderr()
     );
+}
+
+/// ESRI's `.prj` of NAD83 / New York Long Island in metres (EPSG:32118; pyproj 3.7
+/// `to_wkt("WKT1_ESRI")`), a CRS the pure-Rust list lacks.
+const NY_32118_PRJ: &str = r#"PROJCS["NAD_1983_StatePlane_New_York_Long_Island_FIPS_3104",GEOGCS["GCS_North_American_1983",DATUM["D_North_American_1983",SPHEROID["GRS_1980",6378137.0,298.257222101]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]],PROJECTION["Lambert_Conformal_Conic"],PARAMETER["False_Easting",300000.0],PARAMETER["False_Northing",0.0],PARAMETER["Central_Meridian",-74.0],PARAMETER["Standard_Parallel_1",41.0333333333333],PARAMETER["Standard_Parallel_2",40.6666666666667],PARAMETER["Latitude_Of_Origin",40.1666666666667],UNIT["Meter",1.0]]"#;
+
+/// A Shapefile in EPSG:32118 (projected without PROJ: EPSG:2263's cone in metres).
+fn ny_metres_shapefile(h: &Harness) -> std::path::PathBuf {
+    let shp = h.path("ny_m.shp");
+    let (lcc, ft) = (
+        atoll::crs::lcc::Lcc2sp {
+            lat1_deg: 41.0 + 2.0 / 60.0,
+            lat2_deg: 40.0 + 40.0 / 60.0,
+            lat0_deg: 40.0 + 10.0 / 60.0,
+            lon0_deg: -74.0,
+            false_easting_m: 300_000.0,
+            false_northing_m: 0.0,
+        },
+        atoll::crs::US_SURVEY_FOOT_M,
+    );
+    // The same cone as EPSG:2263's.
+    let (x, y) = Crs::NyLongIsland2263.from_lonlat(-74.0445, 40.6892);
+    let (mx, my) = lcc.forward(-74.0445, 40.6892);
+    assert!((x * ft - mx).abs() < 1e-6 && (y * ft - my).abs() < 1e-6);
+    write_shapefile(
+        &shp,
+        &liberty(),
+        |lon, lat| lcc.forward(lon, lat),
+        "Liberty Island",
+        NY_32118_PRJ,
+    );
+    shp
+}
+
+#[cfg(feature = "proj")]
+#[test]
+fn with_proj_a_prj_of_any_crs_is_read() {
+    let h = Harness::new();
+    let shp = ny_metres_shapefile(&h);
+    let outline = repo_root().join("samples/liberty/outline.geojson");
+    h.atoll([
+        "compare".as_ref(),
+        outline.as_os_str(),
+        shp.as_os_str(),
+        "--out".as_ref(),
+        h.path("cmp").as_os_str(),
+    ])
+    .success();
+    let j = read_json(&h.path("cmp/comparison.json"));
+    let f = |k: &str| j[k].as_f64().unwrap();
+    assert!(f("iou") > 1.0 - 1e-7 && f("hausdorff_m") < 1e-3, "{j}");
+    assert_eq!(
+        j["reference_crs"].as_str().unwrap(),
+        "NAD_1983_StatePlane_New_York_Long_Island_FIPS_3104 (no EPSG code)"
+    );
+}
+
+#[cfg(not(feature = "proj"))]
+#[test]
+fn without_proj_other_crss_are_refused_naming_the_feature() {
+    let h = Harness::new();
+    let shp = ny_metres_shapefile(&h);
+    let outline = repo_root().join("samples/liberty/outline.geojson");
+    for extra in [&[][..], &["--reference-crs", "EPSG:3857"][..]] {
+        let mut args: Vec<&std::ffi::OsStr> =
+            vec!["compare".as_ref(), outline.as_os_str(), shp.as_os_str()];
+        args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
+        let run = h.atoll(args);
+        assert_ne!(run.code(), 0);
+        let e = run.stderr();
+        assert!(e.contains("--features proj") && e.contains("cmake"), "{e}");
+    }
+    // `--crs` of the products: only what the pure-Rust code writes.
+    let scene = repo_root().join("samples/liberty");
+    for (code, why) in [
+        ("EPSG:32118", "--features proj"),
+        ("EPSG:4326", "geographic"),
+        ("EPSG:2263", "not metres"),
+    ] {
+        let out = h.path(&format!("out{}", &code[5..]));
+        let run = h.atoll([
+            "run".as_ref(),
+            scene.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--crs".as_ref(),
+            code.as_ref(),
+        ]);
+        assert_eq!(run.code(), 2, "{}", run.stderr());
+        assert!(run.stderr().contains(why), "{code}: {}", run.stderr());
+        assert!(!out.exists());
+    }
 }
 
 #[test]

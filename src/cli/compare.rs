@@ -251,7 +251,7 @@ pub fn compare_to(
         atoll_version: env!("CARGO_PKG_VERSION"),
         result: result_file.display().to_string(),
         reference: reference_file.display().to_string(),
-        reference_crs: format!("EPSG:{} ({})", reference.crs.epsg(), reference.crs.name()),
+        reference_crs: reference.crs.label(),
         reference_features: reference.features,
         reference_names: &reference.names,
         config: cfg,

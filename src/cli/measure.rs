@@ -120,6 +120,11 @@ pub struct MeasureOptions {
     /// Write report.json only: no coastline, rasters, point cloud or report.html.
     #[arg(long)]
     pub no_products: bool,
+    /// CRS of the rasters and island.laz, EPSG:N: a projected CRS in metres (default: the
+    /// site's WGS 84 / UTM zone). Without the `proj` feature only UTM zones (326zz/327zz) and
+    /// EPSG:2193; with it any projected metre CRS PROJ knows.
+    #[arg(long, value_name = "EPSG:N")]
+    pub crs: Option<String>,
     /// Raster cell side of the products, metres (default: the paper's adaptive cell).
     #[arg(long, value_name = "M")]
     pub raster_cell: Option<f64>,
@@ -155,7 +160,16 @@ impl MeasureOptions {
             ))),
             _ => Ok(v),
         };
+        let crs = match self.crs.as_deref() {
+            Some(code) => Some(
+                atoll::crs::Crs::parse_code(code)
+                    .and_then(atoll::crs::Crs::for_products)
+                    .map_err(|e| UsageError(format!("--crs {code}: {e}")))?,
+            ),
+            None => GeorefConfig::default().crs,
+        };
         let mut cfg = GeorefConfig {
+            crs,
             raster_cell_size_m: check(self.raster_cell, "raster-cell")?,
             outliers: if self.keep_outliers {
                 None

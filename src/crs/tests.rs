@@ -55,10 +55,11 @@ fn recognises_prj_files() {
     assert_eq!(Crs::from_prj_wkt(nztm), Ok(Crs::Nztm2193));
     let ny = r#"PROJCS["NAD_1983_StatePlane_New_York_Long_Island_FIPS_3104_Feet",GEOGCS["GCS_North_American_1983",DATUM["D_North_American_1983",SPHEROID["GRS_1980",6378137.0,298.257222101]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]],PROJECTION["Lambert_Conformal_Conic"],PARAMETER["False_Easting",984250.0],PARAMETER["False_Northing",0.0],PARAMETER["Central_Meridian",-74.0],PARAMETER["Standard_Parallel_1",40.66666666666666],PARAMETER["Standard_Parallel_2",41.03333333333333],PARAMETER["Latitude_Of_Origin",40.16666666666666],UNIT["Foot_US",0.3048006096012192]]"#;
     assert_eq!(Crs::from_prj_wkt(ny), Ok(Crs::NyLongIsland2263));
+    // Not EPSG:2263 (feet false easting read as metres): refused without PROJ, PROJ's own with it.
     let metres = ny
         .replace("_Feet", "")
         .replace("Foot_US\",0.3048006096012192", "Meter\",1.0");
-    assert!(Crs::from_prj_wkt(&metres).is_err());
+    assert_ne!(Crs::from_prj_wkt(&metres).ok(), Some(Crs::NyLongIsland2263));
     let geo = r#"GEOGCS["GCS_WGS_1984",DATUM["D_WGS_1984",SPHEROID["WGS_1984",6378137.0,298.257223563]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]]"#;
     assert_eq!(Crs::from_prj_wkt(geo), Ok(Crs::Wgs84LonLat));
     let utm = UtmZone {
@@ -66,21 +67,68 @@ fn recognises_prj_files() {
         north: false,
     };
     assert_eq!(Crs::from_prj_wkt(&utm.wkt()), Ok(Crs::Utm(utm)));
-    let merc = r#"PROJCS["WGS_1984_Web_Mercator_Auxiliary_Sphere",GEOGCS["GCS_WGS_1984"]]"#;
-    let e = Crs::from_prj_wkt(merc).unwrap_err().to_string();
-    assert!(e.contains("WGS_1984_Web_Mercator_Auxiliary_Sphere"), "{e}");
+    #[cfg(not(feature = "proj"))]
+    {
+        let merc = r#"PROJCS["WGS_1984_Web_Mercator_Auxiliary_Sphere",GEOGCS["GCS_WGS_1984"]]"#;
+        let e = Crs::from_prj_wkt(merc).unwrap_err().to_string();
+        assert!(e.contains("WGS_1984_Web_Mercator_Auxiliary_Sphere"), "{e}");
+    }
 }
 
 #[test]
 fn parses_codes() {
-    assert_eq!(Crs::parse_code("EPSG:32760").map(|c| c.epsg()), Ok(32760));
+    assert_eq!(
+        Crs::parse_code("EPSG:32760").map(|c| c.epsg()),
+        Ok(Some(32760))
+    );
     assert_eq!(Crs::parse_code("4326"), Ok(Crs::Wgs84LonLat));
     assert!(matches!(
         Crs::parse_code("EPSG:x"),
         Err(CrsError::BadCode(_))
     ));
-    assert!(matches!(
-        Crs::parse_code("EPSG:3857"),
-        Err(CrsError::UnsupportedEpsg(3857))
-    ));
+}
+
+#[cfg(not(feature = "proj"))]
+#[test]
+fn without_proj_other_crss_are_refused_naming_the_feature() {
+    let e = Crs::parse_code("EPSG:3857").unwrap_err();
+    assert_eq!(e, CrsError::UnsupportedEpsg(3857));
+    assert!(e.to_string().contains("--features proj"), "{e}");
+    let merc = r#"PROJCS["WGS_1984_Web_Mercator_Auxiliary_Sphere",GEOGCS["GCS_WGS_1984"]]"#;
+    let e = Crs::from_prj_wkt(merc).unwrap_err().to_string();
+    assert!(e.contains("`proj` feature") && e.contains("cmake"), "{e}");
+}
+
+#[test]
+fn products_take_only_projected_metres_with_a_code() {
+    assert_eq!(
+        Crs::parse_code("EPSG:32618").and_then(Crs::for_products),
+        Ok(Crs::Utm(UtmZone {
+            number: 18,
+            north: true
+        }))
+    );
+    let geo = Crs::Wgs84LonLat.for_products().unwrap_err().to_string();
+    assert!(geo.contains("geographic"), "{geo}");
+    let feet = Crs::NyLongIsland2263
+        .for_products()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        feet.contains("0.3048006") && feet.contains("not metres"),
+        "{feet}"
+    );
+}
+
+#[test]
+fn builtin_wkt_names_its_code() {
+    for code in [4326, 2193, 2263, 32618, 32760] {
+        let crs = Crs::from_epsg(code).unwrap();
+        let wkt = crs.wkt();
+        assert!(
+            wkt.ends_with(&format!("AUTHORITY[\"EPSG\",\"{code}\"]]")),
+            "{wkt}"
+        );
+        assert_eq!(Crs::from_prj_wkt(&wkt), Ok(crs));
+    }
 }

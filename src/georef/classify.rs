@@ -103,7 +103,7 @@ impl Default for ClassifyConfig {
     }
 }
 
-/// One class per point (`points_utm`: easting, northing, height above the sea surface, metres;
+/// One class per point (`points_xy`: easting, northing, height above the sea surface, metres;
 /// `footprint`: 1 inside the coastline, on a UTM grid of the same zone).
 ///
 /// ```
@@ -115,7 +115,7 @@ impl Default for ClassifyConfig {
 /// assert_eq!(classes, vec![PointClass::LowNoise]); // 3 m under the sea surface
 /// ```
 pub fn classify_points(
-    points_utm: &[[f64; 3]],
+    points_xy: &[[f64; 3]],
     footprint: &Raster<u8>,
     cfg: &ClassifyConfig,
 ) -> Vec<PointClass> {
@@ -126,13 +126,13 @@ pub fn classify_points(
             .and_then(|(c, r)| footprint.get(c, r))
             == Some(&1)
     };
-    let land: Vec<usize> = (0..points_utm.len())
-        .filter(|&i| inside(&points_utm[i]))
+    let land: Vec<usize> = (0..points_xy.len())
+        .filter(|&i| inside(&points_xy[i]))
         .collect();
-    let (ground, sigma_m) = ground_heights(points_utm, &land, footprint, cfg);
+    let (ground, sigma_m) = ground_heights(points_xy, &land, footprint, cfg);
     let ground_tol = (cfg.noise_factor * sigma_m).max(cfg.ground_tolerance_m);
     let water_tol = (cfg.noise_factor * sigma_m).max(cfg.water_tolerance_m);
-    let mut classes: Vec<PointClass> = points_utm
+    let mut classes: Vec<PointClass> = points_xy
         .iter()
         .map(|p| {
             if p[2] < -water_tol {
@@ -145,7 +145,7 @@ pub fn classify_points(
         })
         .collect();
     for (&i, g) in land.iter().zip(ground) {
-        let dz = points_utm[i][2] - g;
+        let dz = points_xy[i][2] - g;
         classes[i] = if dz < -ground_tol {
             PointClass::LowNoise
         } else if dz <= ground_tol {
@@ -160,7 +160,7 @@ pub fn classify_points(
 /// The ground height under each point `land[k]` (NaN-free) and the points' robust scatter about
 /// their cell medians, metres.
 fn ground_heights(
-    points_utm: &[[f64; 3]],
+    points_xy: &[[f64; 3]],
     land: &[usize],
     footprint: &Raster<u8>,
     cfg: &ClassifyConfig,
@@ -186,14 +186,14 @@ fn ground_heights(
     let cell_of: Vec<usize> = land
         .iter()
         .map(|&i| {
-            let p = points_utm[i];
+            let p = points_xy[i];
             let (c, r) = spec.cell_of(p[0], p[1]).unwrap_or((0, 0));
             spec.index(c, r)
         })
         .collect();
     let mut by_cell: Vec<Vec<f64>> = vec![Vec::new(); spec.len()];
     for (&i, &k) in land.iter().zip(&cell_of) {
-        by_cell[k].push(points_utm[i][2]);
+        by_cell[k].push(points_xy[i][2]);
     }
     let mut median = vec![f64::NAN; spec.len()];
     for (k, zs) in by_cell.iter_mut().enumerate() {
@@ -204,7 +204,7 @@ fn ground_heights(
     let mut deviations: Vec<f64> = land
         .iter()
         .zip(&cell_of)
-        .map(|(&i, &k)| (points_utm[i][2] - median[k]).abs())
+        .map(|(&i, &k)| (points_xy[i][2] - median[k]).abs())
         .collect();
     let sigma_m = 1.4826 * median_of(&mut deviations);
     let mut counts: Vec<f64> = by_cell

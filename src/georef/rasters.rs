@@ -1,10 +1,12 @@
-//! Raster products on the island's UTM grid: height map, footprint and orthophoto, plus the island
-//! points in UTM.
+//! Raster products on a projected grid: height map, footprint and orthophoto, plus the island
+//! points in the same CRS: by default the UTM zone of the frame's origin, or the projected
+//! metre CRS of [`RastersConfig::crs`].
 //!
 //! Every point and coastline vertex goes exactly from local ENU to WGS 84 (through ECEF,
-//! [`LocalFrame::enu_to_geodetic`]) and then to the UTM zone of the frame's origin
-//! ([`crate::utm`]); no linear approximation. The grid is aligned to whole multiples of the cell
-//! size in UTM metres and covers the coastline's bounding box plus one cell on every side.
+//! [`LocalFrame::enu_to_geodetic`]) and then to the products' CRS ([`crate::utm`], or
+//! [`crate::crs::Crs::from_lonlat`]: pure Rust or PROJ); no linear approximation. The grid is
+//! aligned to whole multiples of the cell size in the CRS's metres and covers the coastline's
+//! bounding box plus one cell on every side.
 //!
 //! - Footprint: 1 where the cell centre is inside the coastline (holes excluded), 0 elsewhere.
 //! - Height: per footprint cell, the median of (ellipsoidal height − `height_datum_m`) of the
@@ -21,9 +23,10 @@ pub mod footprint;
 #[cfg(test)]
 mod tests;
 
+use crate::crs::{Crs, CrsError};
 use crate::geodesy::LocalFrame;
 use crate::raster::{GridSpec, Raster};
-use crate::utm::{to_utm, zone_for, UtmZone};
+use crate::utm::zone_for;
 use geo::{BoundingRect, MapCoords, MultiPolygon};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -31,8 +34,12 @@ use rayon::prelude::*;
 /// Tuning of [`build_rasters`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RastersConfig {
-    /// Side of a product cell in UTM metres (the caller passes its measurement cell).
+    /// Side of a product cell in metres of the products' CRS (the caller passes its
+    /// measurement cell).
     pub cell_size_m: f64,
+    /// The products' CRS: a projected CRS in metres with an EPSG code
+    /// ([`Crs::for_products`]); `None` takes the WGS 84 / UTM zone of the frame's origin.
+    pub crs: Option<Crs>,
     /// Fill footprint cells without points by natural-neighbour interpolation (else nodata).
     pub fill_gaps: bool,
     /// Refuse grids with more cells than this (memory guard: 4 bytes per cell per f32 band).
@@ -43,18 +50,19 @@ impl Default for RastersConfig {
     fn default() -> Self {
         RastersConfig {
             cell_size_m: 1.0,
+            crs: None,
             fill_gaps: true,
             max_cells: 200_000_000,
         }
     }
 }
 
-/// The raster products, all on `grid` (UTM metres of `zone`, row 0 south).
+/// The raster products, all on `grid` (metres of `crs`, row 0 south).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rasters {
-    /// The UTM zone (CRS: EPSG `zone.epsg()`).
-    pub zone: UtmZone,
-    /// The grid, UTM easting/northing metres.
+    /// The CRS of the grid, the coastline and the points: projected, metres, with an EPSG code.
+    pub crs: Crs,
+    /// The grid, easting/northing metres of `crs`.
     pub grid: GridSpec,
     /// Height above the datum, metres; NaN outside the coastline.
     pub height_m: Raster<f32>,
@@ -63,12 +71,12 @@ pub struct Rasters {
     /// Mean point colour per cell (gaps filled), black outside; `None` when the points had no
     /// colours.
     pub ortho_rgb: Option<Raster<[u8; 3]>>,
-    /// The coastline in UTM metres of `zone` (its ENU vertices at height 0, converted exactly),
+    /// The coastline in metres of `crs` (its ENU vertices at height 0, converted exactly),
     /// polygons in the input's order.
-    pub coastline_utm: MultiPolygon<f64>,
-    /// Every input point in UTM: easting, northing (metres) and height above the datum
+    pub coastline_xy: MultiPolygon<f64>,
+    /// Every input point in `crs`: easting, northing (metres) and height above the datum
     /// (ellipsoidal height − `height_datum_m`, metres), in input order.
-    pub points_utm: Vec<[f64; 3]>,
+    pub points_xy: Vec<[f64; 3]>,
     /// Footprint cells holding at least one point.
     pub occupied_cells: usize,
     /// Footprint cells filled by interpolation.
@@ -107,12 +115,25 @@ pub enum RastersError {
         /// The configured limit.
         max_cells: usize,
     },
+    /// The configured CRS cannot hold the products.
+    #[error("the products' CRS")]
+    Crs(#[from] CrsError),
+    /// A point or vertex the products' CRS cannot represent (outside its projection's domain).
+    #[error("a point at {lon_deg:.6}°, {lat_deg:.6}° has no position in {crs}; choose a CRS whose area of use covers the island")]
+    OutsideCrs {
+        /// The CRS, in words.
+        crs: String,
+        /// Longitude, degrees.
+        lon_deg: f64,
+        /// Latitude, degrees.
+        lat_deg: f64,
+    },
     /// No point falls inside the coastline.
     #[error("no island point falls inside the coastline; check both are in the same ENU frame")]
     NoPointsInside,
 }
 
-/// Builds the UTM products from island points and the coastline, both in the ENU metres of
+/// Builds the projected products from island points and the coastline, both in the ENU metres of
 /// `frame`; `height_datum_m` is subtracted from every height.
 ///
 /// ```
@@ -124,7 +145,7 @@ pub enum RastersError {
 /// let coast = MultiPolygon(vec![polygon![(x: -5.0, y: -5.0), (x: 5.0, y: -5.0), (x: 5.0, y: 5.0), (x: -5.0, y: 5.0)]]);
 /// let pts: Vec<[f32; 3]> = (0..400).map(|i| [(i % 20) as f32 * 0.5 - 4.75, (i / 20) as f32 * 0.5 - 4.75, 4.0]).collect();
 /// let p = build_rasters(&pts, None, &frame, &coast, 1.0, &RastersConfig::default()).unwrap();
-/// assert_eq!(p.zone.epsg(), 32760); // WGS 84 / UTM zone 60S
+/// assert_eq!(p.crs.epsg(), Some(32760)); // WGS 84 / UTM zone 60S
 /// let inside: Vec<f32> = p.height_m.data.iter().copied().filter(|h| h.is_finite()).collect();
 /// assert!(inside.iter().all(|h| (h - 3.0).abs() < 0.01));
 /// ```
@@ -151,28 +172,42 @@ pub fn build_rasters(
     if !height_datum_m.is_finite() {
         return Err(RastersError::BadDatum(height_datum_m));
     }
-    let zone = zone_for(frame.origin.latitude_deg, frame.origin.longitude_deg);
-    let enu_to_utm = |x: f64, y: f64, z: f64| {
-        let g = frame.enu_to_geodetic(&Vector3::new(x, y, z));
-        let (e, n) = to_utm(g.latitude_deg, g.longitude_deg, zone);
-        [e, n, g.height_m]
+    let crs = match &cfg.crs {
+        Some(c) => c.clone().for_products()?,
+        None => Crs::Utm(zone_for(
+            frame.origin.latitude_deg,
+            frame.origin.longitude_deg,
+        )),
     };
-    let coast_utm: MultiPolygon<f64> = coastline_enu.map_coords(|c| {
-        let p = enu_to_utm(c.x, c.y, 0.0);
-        geo::Coord { x: p[0], y: p[1] }
-    });
-    let grid = grid_around(&coast_utm, s, cfg.max_cells)?;
-    let points_utm: Vec<[f64; 3]> = points_enu
+    let enu_to_xy = |x: f64, y: f64, z: f64| {
+        let g = frame.enu_to_geodetic(&Vector3::new(x, y, z));
+        let (e, n) = crs.from_lonlat(g.longitude_deg, g.latitude_deg);
+        if e.is_finite() && n.is_finite() {
+            Ok([e, n, g.height_m])
+        } else {
+            Err(RastersError::OutsideCrs {
+                crs: crs.label(),
+                lon_deg: g.longitude_deg,
+                lat_deg: g.latitude_deg,
+            })
+        }
+    };
+    let coast_xy: MultiPolygon<f64> = coastline_enu.try_map_coords(|c| {
+        let p = enu_to_xy(c.x, c.y, 0.0)?;
+        Ok::<_, RastersError>(geo::Coord { x: p[0], y: p[1] })
+    })?;
+    let grid = grid_around(&coast_xy, s, cfg.max_cells)?;
+    let points_xy: Vec<[f64; 3]> = points_enu
         .par_iter()
         .map(|p| {
-            let [e, n, h] = enu_to_utm(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-            [e, n, h - height_datum_m]
+            let [e, n, h] = enu_to_xy(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))?;
+            Ok([e, n, h - height_datum_m])
         })
-        .collect();
-    let footprint = footprint::rasterize(&coast_utm, grid);
+        .collect::<Result<_, RastersError>>()?;
+    let footprint = footprint::rasterize(&coast_xy, grid);
 
     // Counting sort of the points inside the footprint by cell.
-    let cell_of_point: Vec<Option<usize>> = points_utm
+    let cell_of_point: Vec<Option<usize>> = points_xy
         .iter()
         .map(|p| {
             grid.cell_of(p[0], p[1])
@@ -192,7 +227,7 @@ pub fn build_rasters(
     let mut color_sum = colors.map(|_| vec![[0u64; 3]; grid.len()]);
     for (k, cell) in cell_of_point.iter().enumerate() {
         let Some(i) = *cell else { continue };
-        z_sorted[fill_at[i]] = points_utm[k][2];
+        z_sorted[fill_at[i]] = points_xy[k][2];
         fill_at[i] += 1;
         if let (Some(sum), Some(c)) = (color_sum.as_mut(), colors.and_then(|c| c.get(k))) {
             for ch in 0..3 {
@@ -242,13 +277,13 @@ pub fn build_rasters(
         }
     }
     Ok(Rasters {
-        zone,
+        crs,
         grid,
-        coastline_utm: coast_utm,
+        coastline_xy: coast_xy,
         height_m: height,
         footprint,
         ortho_rgb: ortho,
-        points_utm,
+        points_xy,
         occupied_cells: known.len(),
         filled_cells,
     })
@@ -256,17 +291,17 @@ pub fn build_rasters(
 
 /// The grid aligned to whole multiples of `s` covering the bounding box plus one cell.
 fn grid_around(
-    coast_utm: &MultiPolygon<f64>,
+    coast_xy: &MultiPolygon<f64>,
     s: f64,
     max_cells: usize,
 ) -> Result<GridSpec, RastersError> {
-    let finite = coast_utm
+    let finite = coast_xy
         .0
         .iter()
         .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
         .flat_map(|r| r.coords())
         .all(|c| c.x.is_finite() && c.y.is_finite());
-    let bbox = coast_utm
+    let bbox = coast_xy
         .bounding_rect()
         .filter(|_| finite)
         .ok_or(RastersError::BadCoastline)?;

@@ -300,9 +300,10 @@ pub fn write_geotiff<W: Write>(w: W, raster: &GeoRaster) -> Result<(), GeoTiffEr
         33922, // ModelTiepoint
         Value::Double(vec![0.0, 0.0, 0.0, g.origin_x_m, north_m, 0.0]),
     );
-    let citation = crate::utm::UtmZone::from_epsg(raster.epsg)
-        .map(|z| z.name())
-        .unwrap_or_else(|| format!("EPSG:{}", raster.epsg));
+    // The CRS's name (readers take the CRS from ProjectedCSTypeGeoKey; the citation is for people).
+    let citation = crate::crs::Crs::from_epsg(raster.epsg)
+        .map(|c| c.name())
+        .unwrap_or_else(|_| format!("EPSG:{}", raster.epsg));
     let citation = format!("{citation}|");
     let citation_len = u16::try_from(citation.len()).unwrap_or(u16::MAX);
     // Header (version 1, revision 1.0, 5 keys), then keys sorted by id:

@@ -1,7 +1,9 @@
-//! LAS 1.4 / LAZ writer for the island points in UTM, for QGIS's point-cloud layer and PDAL.
+//! LAS 1.4 / LAZ writer for the island points in a projected CRS, for QGIS's point-cloud layer
+//! and PDAL.
 //!
 //! Points are written as LAS 1.4 R15 point format 7 (with RGB) or 6 (without), coordinates in
-//! metres of a WGS 84 / UTM zone (EPSG 326zz / 327zz) with scale 0.001 (1 mm) and offsets at the
+//! metres of a projected CRS with an EPSG code (the products' CRS: a WGS 84 / UTM zone, EPSG
+//! 326zz / 327zz, unless another was asked for; its WKT from [`Crs::wkt`]) with scale 0.001 (1 mm) and offsets at the
 //! data's centre rounded to whole metres. Colours (8-bit sRGB) are scaled to LAS's 16 bits
 //! (× 257); each point carries its ASPRS class ([`LasCloud::classes`]; 0, "never classified",
 //! without). With [`LasCompression::Laz`] the points are compressed with the pure-Rust `laz`
@@ -28,7 +30,7 @@
 //! assert_eq!(&bytes[..4], b"LASF");
 //! ```
 
-use crate::utm::UtmZone;
+use crate::crs::{Crs, CrsError};
 use las::point::Classification;
 use las::{Builder, Color, Point, Transform, Vector, Version, Vlr, Writer};
 use std::fmt::Debug;
@@ -75,11 +77,9 @@ impl LasCompression {
 /// Why a LAS file could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum LasError {
-    /// The EPSG code is not a WGS 84 / UTM zone.
-    #[error(
-        "EPSG {0} is not a WGS 84 / UTM zone (32601–32660, 32701–32760); only UTM is supported"
-    )]
-    NotUtm(u32),
+    /// The EPSG code is not a projected CRS in metres this build knows.
+    #[error("the point cloud's CRS")]
+    Crs(#[from] CrsError),
     /// Colours and points differ in number.
     #[error("{colors} colours for {points} points; pass one colour per point or none")]
     ColorCount {
@@ -133,13 +133,13 @@ pub enum LasError {
     Las(#[from] las::Error),
 }
 
-/// The points to write: UTM easting, northing and height (metres), with optional colours and
+/// The points to write: easting, northing and height (metres), with optional colours and
 /// ASPRS classes, one per point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LasCloud<'a> {
-    /// Easting, northing (metres in the zone of [`LasMeta::epsg`]) and height (metres above
+    /// Easting, northing (metres of [`LasMeta::epsg`]) and height (metres above
     /// [`LasMeta::vertical`]).
-    pub points_utm: &'a [[f64; 3]],
+    pub points_xy: &'a [[f64; 3]],
     /// 8-bit sRGB colours (point format 7), or none (format 6).
     pub colors: Option<&'a [[u8; 3]]>,
     /// ASPRS classes (LAS 1.4 table 17: 1 unclassified, 2 ground, 7 low noise, 9 water, ...),
@@ -154,9 +154,9 @@ impl<'a> LasCloud<'a> {
     /// let pts = [[580_735.871, 4_504_695.165, 3.2]]; // EPSG:32618, metres
     /// assert!(atoll::io::las::LasCloud::new(&pts).colors.is_none());
     /// ```
-    pub fn new(points_utm: &'a [[f64; 3]]) -> LasCloud<'a> {
+    pub fn new(points_xy: &'a [[f64; 3]]) -> LasCloud<'a> {
         LasCloud {
-            points_utm,
+            points_xy,
             colors: None,
             classes: None,
         }
@@ -225,7 +225,8 @@ impl CreationDate {
 /// What the header says of the points: their CRS, vertical reference and creation date.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LasMeta {
-    /// The WGS 84 / UTM zone of x and y (EPSG 326zz / 327zz).
+    /// The EPSG code of x and y: a projected CRS in metres (a WGS 84 / UTM zone, 326zz / 327zz,
+    /// or any such code PROJ knows with the `proj` feature).
     pub epsg: u32,
     /// The surface z is measured from; `None`: the WGS 84 ellipsoid.
     pub vertical: Option<SeaSurface>,
@@ -259,9 +260,9 @@ impl LasMeta {
 /// assert!(wkt.contains("VERT_CS[\"height above the observed sea surface\""));
 /// ```
 pub fn las_wkt(meta: &LasMeta) -> Result<String, LasError> {
-    let zone = UtmZone::from_epsg(meta.epsg).ok_or(LasError::NotUtm(meta.epsg))?;
+    let crs = Crs::from_epsg(meta.epsg)?.for_products()?;
     let Some(sea) = meta.vertical else {
-        return Ok(zone.wkt());
+        return Ok(crs.wkt());
     };
     if ![sea.above_ellipsoid_m, sea.latitude_deg, sea.longitude_deg]
         .iter()
@@ -277,8 +278,8 @@ pub fn las_wkt(meta: &LasMeta) -> Result<String, LasError> {
             "at {lat:.6},{lon:.6}\",2000],",
             "UNIT[\"metre\",1,AUTHORITY[\"EPSG\",\"9001\"]],AXIS[\"Up\",UP]]]"
         ),
-        name = zone.name(),
-        projcs = zone.wkt(),
+        name = crs.name(),
+        projcs = crs.wkt(),
         off = sea.above_ellipsoid_m,
         lat = sea.latitude_deg,
         lon = sea.longitude_deg,
@@ -334,21 +335,21 @@ pub fn write_las<W>(
 where
     W: Write + Seek + Send + Sync + Debug + 'static,
 {
-    let points_utm = cloud.points_utm;
+    let points_xy = cloud.points_xy;
     let colors = cloud.colors;
     let wkt = las_wkt(meta)?;
     if let Some(c) = colors {
-        if c.len() != points_utm.len() {
+        if c.len() != points_xy.len() {
             return Err(LasError::ColorCount {
-                points: points_utm.len(),
+                points: points_xy.len(),
                 colors: c.len(),
             });
         }
     }
     let classes = match cloud.classes {
-        Some(c) if c.len() != points_utm.len() => {
+        Some(c) if c.len() != points_xy.len() => {
             return Err(LasError::ClassCount {
-                points: points_utm.len(),
+                points: points_xy.len(),
                 classes: c.len(),
             })
         }
@@ -375,7 +376,7 @@ where
     };
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
-    for (index, p) in points_utm.iter().enumerate() {
+    for (index, p) in points_xy.iter().enumerate() {
         if p.iter().any(|v| !v.is_finite()) {
             return Err(LasError::NonFinite { index, value: *p });
         }
@@ -385,7 +386,7 @@ where
         }
     }
     let offset = |k: usize| {
-        if points_utm.is_empty() {
+        if points_xy.is_empty() {
             0.0
         } else {
             ((lo[k] + hi[k]) / 2.0).round()
@@ -394,7 +395,7 @@ where
     let offsets = [offset(0), offset(1), offset(2)];
     let limit_m = f64::from(i32::MAX) * LAS_SCALE_M;
     if (0..3)
-        .any(|k| !points_utm.is_empty() && (hi[k] - offsets[k]).max(offsets[k] - lo[k]) > limit_m)
+        .any(|k| !points_xy.is_empty() && (hi[k] - offsets[k]).max(offsets[k] - lo[k]) > limit_m)
     {
         return Err(LasError::TooWide);
     }
@@ -434,7 +435,7 @@ where
     let start = w.stream_position().map_err(las::Error::from)?;
 
     let mut writer = Writer::new(w, header)?;
-    for (i, p) in points_utm.iter().enumerate() {
+    for (i, p) in points_xy.iter().enumerate() {
         let color = colors.and_then(|c| c.get(i)).map(|c| Color {
             red: u16::from(c[0]) * 257,
             green: u16::from(c[1]) * 257,
@@ -507,7 +508,7 @@ mod tests {
     }
 
     fn check(bytes: Vec<u8>, c: &LasCloud, m: &LasMeta, compressed: bool) {
-        let pts = c.points_utm;
+        let pts = c.points_xy;
         // R15: the legacy counts (bytes 107..131) are 0 for point formats 6-10.
         let format = if c.colors.is_some() { 7u8 } else { 6 };
         assert_eq!(bytes[104], format | (0x80 * u8::from(compressed)));
@@ -584,7 +585,7 @@ mod tests {
     fn las_and_laz_round_trip() {
         let (pts, cols, classes) = cloud(3000);
         let full = LasCloud {
-            points_utm: &pts,
+            points_xy: &pts,
             colors: Some(&cols),
             classes: Some(&classes),
         };
@@ -677,7 +678,7 @@ mod tests {
         ));
         assert!(matches!(
             enc(&LasCloud::new(&pts), &LasMeta::new(4326)),
-            Err(LasError::NotUtm(4326))
+            Err(LasError::Crs(CrsError::Geographic(_)))
         ));
         let bad_date = LasMeta {
             creation_date: Some(CreationDate {

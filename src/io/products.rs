@@ -1,5 +1,5 @@
 //! The GIS product files of a run, encoded from the georeferencing stage's [`Products`]:
-//! `coastline.geojson`, the UTM GeoTIFFs, the PNG preview and its world file, the LAZ cloud,
+//! `coastline.geojson`, the projected GeoTIFFs (UTM zone by default), the PNG preview and its world file, the LAZ cloud,
 //! `report.html`, the QGIS styles beside the layers and the QGIS project `atoll.qgs`, and the
 //! STAC Item `stac.json` describing them all (with `report.json`), written through a
 //! [`StagedOutput`]. Nothing is computed here: every figure comes from the [`Measurement`] and
@@ -87,7 +87,7 @@ type AssetInfo = (
 
 /// What `stac.json` says of each file.
 fn asset_info(file: &str, epsg: u32) -> AssetInfo {
-    let utm = Some(epsg);
+    let projected = Some(epsg);
     match file {
         "coastline.geojson" => (
             "coastline",
@@ -102,7 +102,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "Heights above the observed sea surface, metres (COG)",
             COG_TYPE,
             &["data"],
-            utm,
+            projected,
             true,
         ),
         "footprint.tif" => (
@@ -110,7 +110,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "Island footprint, 1 inside the coastline (COG)",
             COG_TYPE,
             &["data"],
-            utm,
+            projected,
             true,
         ),
         "orthophoto.tif" => (
@@ -118,7 +118,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "Orthophoto, RGBA, transparent outside the island (COG)",
             COG_TYPE,
             &["data", "visual"],
-            utm,
+            projected,
             true,
         ),
         "heightmap.png" => (
@@ -126,7 +126,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "Grayscale height preview (placed by heightmap.pgw)",
             "image/png",
             &["overview"],
-            utm,
+            projected,
             true,
         ),
         "heightmap.pgw" => (
@@ -134,7 +134,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "World file of heightmap.png",
             "text/plain",
             &["metadata"],
-            utm,
+            projected,
             false,
         ),
         "island.laz" => (
@@ -142,7 +142,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "Island points, LAS 1.4 LAZ",
             "application/vnd.laszip",
             &["data"],
-            utm,
+            projected,
             false,
         ),
         "report.html" => (
@@ -241,7 +241,7 @@ impl WrittenProducts {
 
     /// Records a file written elsewhere (`report.json`).
     pub fn record(&mut self, p: &Products, file: &str, bytes: &[u8]) {
-        let (key, title, media_type, roles, epsg, raster) = asset_info(file, p.zone().epsg());
+        let (key, title, media_type, roles, epsg, raster) = asset_info(file, p.epsg());
         let g = p.rasters.grid;
         let north_m = g.origin_y_m + g.rows as f64 * g.cell_size_m;
         let transform = [
@@ -325,7 +325,7 @@ pub fn write_stac(
         title: format!("{} (atoll products)", meta.island_name),
         datetime: rfc3339_utc(meta.created_unix_s),
         polygons,
-        epsg: p.zone().epsg(),
+        epsg: p.epsg(),
         properties,
         assets: written.assets.clone(),
     };
@@ -374,7 +374,7 @@ pub fn write_products(
 ) -> Result<WrittenProducts, WriteProductsError> {
     let mut written = WrittenProducts::default();
     let r = &p.rasters;
-    let epsg = p.zone().epsg();
+    let epsg = p.epsg();
     let coast = &p.coastline;
     let name = &meta.island_name;
     let features: Vec<CoastlineFeature> = coast
@@ -445,7 +445,7 @@ pub fn write_products(
     })?;
     let classes: Vec<u8> = p.point_classes.iter().map(|c| c.asprs()).collect();
     let cloud = LasCloud {
-        points_utm: &r.points_utm,
+        points_xy: &r.points_xy,
         colors: p.island_colors.as_deref(),
         classes: Some(&classes),
     };
@@ -472,7 +472,7 @@ pub fn write_products(
     let rings_m = p
         .islands
         .iter()
-        .flat_map(|i| std::iter::once(i.utm.exterior()).chain(i.utm.interiors()))
+        .flat_map(|i| std::iter::once(i.projected.exterior()).chain(i.projected.interiors()))
         .map(|ring| ring.coords_iter().map(|c| [c.x, c.y]).collect())
         .collect();
     let html = HtmlReport {
@@ -492,7 +492,7 @@ pub fn write_products(
             extent,
             rings_m,
             orthophoto_png: ortho_png,
-            frame_label: format!("{} (EPSG:{epsg})", p.zone().name()),
+            frame_label: format!("{} (EPSG:{epsg})", p.crs().name()),
         }),
         heightmap_png: Some(height_png),
         height_range_m: preview_range(&r.height_m).map(|[lo, hi]| [f64::from(lo), f64::from(hi)]),
@@ -534,7 +534,7 @@ fn write_qgis(
     name: &str,
     extent_m: [f64; 4],
 ) -> Result<(), WriteProductsError> {
-    let epsg = p.zone().epsg();
+    let epsg = p.epsg();
     let range_m = robust_range(&p.rasters.height_m.data).unwrap_or([0.0, 1.0]);
     written.put(output, p, "coastline.qml", coastline_qml().as_bytes())?;
     written.put(

@@ -30,7 +30,7 @@
 //! assert!(String::from_utf8(xml).unwrap().contains("<datasource>./heightmap.tif</datasource>"));
 //! ```
 
-use crate::utm::UtmZone;
+use crate::crs::{Crs, CrsError};
 use std::fmt::Write as _;
 use std::io::Write;
 
@@ -131,9 +131,9 @@ pub struct QgisProject {
 /// Why a style or project could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum QgisError {
-    /// A CRS that is neither WGS 84 (4326) nor a WGS 84 / UTM zone.
-    #[error("EPSG:{0} is neither WGS 84 (EPSG:4326) nor a WGS 84 / UTM zone")]
-    UnsupportedCrs(u32),
+    /// A CRS this build does not know.
+    #[error("a layer's CRS")]
+    Crs(#[from] CrsError),
     /// Writing failed.
     #[error("writing the QGIS project")]
     Io(#[from] std::io::Error),
@@ -298,34 +298,16 @@ pub fn coastline_qml() -> String {
     qml(Style::Outline)
 }
 
-/// The `<spatialrefsys>` of EPSG:4326 or a WGS 84 / UTM zone.
+/// The `<spatialrefsys>` of an EPSG code ([`Crs::from_epsg`]: the pure-Rust list, or any code
+/// through PROJ with the `proj` feature; QGIS reads the WKT, the PROJ string may be empty).
 fn spatialrefsys(epsg: u32) -> Result<String, QgisError> {
-    let (wkt, proj4, description, geographic) = if epsg == 4326 {
-        (
-            concat!(
-                "GEOGCS[\"WGS 84\",DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,298.257223563,",
-                "AUTHORITY[\"EPSG\",\"7030\"]],AUTHORITY[\"EPSG\",\"6326\"]],PRIMEM[\"Greenwich\",0,",
-                "AUTHORITY[\"EPSG\",\"8901\"]],UNIT[\"degree\",0.0174532925199433,AUTHORITY[\"EPSG\",\"9122\"]],",
-                "AUTHORITY[\"EPSG\",\"4326\"]]"
-            )
-            .to_string(),
-            "+proj=longlat +datum=WGS84 +no_defs".to_string(),
-            "WGS 84".to_string(),
-            true,
-        )
-    } else {
-        let zone = UtmZone::from_epsg(epsg).ok_or(QgisError::UnsupportedCrs(epsg))?;
-        (
-            zone.wkt(),
-            format!(
-                "+proj=utm +zone={}{} +datum=WGS84 +units=m +no_defs",
-                zone.number,
-                if zone.north { "" } else { " +south" }
-            ),
-            zone.name(),
-            false,
-        )
-    };
+    let crs = Crs::from_epsg(epsg)?;
+    let (wkt, proj4, description, geographic) = (
+        crs.wkt(),
+        crs.proj4().unwrap_or_default(),
+        crs.name(),
+        crs.is_geographic(),
+    );
     Ok(format!(
         concat!(
             "<spatialrefsys><wkt>{wkt}</wkt><proj4>{proj4}</proj4><srid>{epsg}</srid>",
@@ -333,7 +315,7 @@ fn spatialrefsys(epsg: u32) -> Result<String, QgisError> {
             "<geographicflag>{geo}</geographicflag></spatialrefsys>"
         ),
         wkt = esc(&wkt),
-        proj4 = proj4,
+        proj4 = esc(&proj4),
         epsg = epsg,
         desc = esc(&description),
         geo = geographic
@@ -471,11 +453,11 @@ mod tests {
             write_project(
                 Vec::new(),
                 &QgisProject {
-                    epsg: 2193,
+                    epsg: 999_999,
                     ..p.clone()
                 }
             ),
-            Err(QgisError::UnsupportedCrs(2193))
+            Err(QgisError::Crs(_))
         ));
     }
 

@@ -230,8 +230,8 @@ pub fn read_reference_file(
             } else {
                 gpkg::read(path).map_err(err)?
             };
-            let crs = match opts.crs_override {
-                Some(c) => c,
+            let crs = match &opts.crs_override {
+                Some(c) => c.clone(),
                 None => file_crs.map_err(err)?,
             };
             select(features, crs, &opts.selection).map_err(err)
@@ -250,7 +250,7 @@ pub fn read_reference_file(
 ///   "features": [{"type": "Feature", "properties": {"name": "A"}, "geometry": {"type": "Polygon",
 ///   "coordinates": [[[971900, 190370], [971950, 190370], [971900, 190420], [971900, 190370]]]}}]}"#;
 /// let r = parse_reference_geojson(text, &ReferenceOptions::default()).unwrap();
-/// assert_eq!(r.crs.epsg(), 2263);
+/// assert_eq!(r.crs.epsg(), Some(2263));
 /// assert!((r.polygons_lonlat.0[0].exterior().0[0].x + 74.0445).abs() < 1e-4); // degrees
 /// ```
 pub fn parse_reference_geojson(
@@ -295,7 +295,11 @@ pub fn parse_reference_geojson(
             })
         })
         .collect();
-    let crs = opts.crs_override.or(declared).unwrap_or(Crs::Wgs84LonLat);
+    let crs = opts
+        .crs_override
+        .clone()
+        .or(declared)
+        .unwrap_or(Crs::Wgs84LonLat);
     select(raw, crs, &opts.selection)
 }
 
@@ -385,7 +389,7 @@ fn select(
             None => format!("feature {}", i + 1),
         };
         for p in &f.polygons {
-            polygons.push(reproject(p, crs).map_err(|e| match e {
+            polygons.push(reproject(p, &crs).map_err(|e| match e {
                 ReferenceError::NonFinite { .. } => ReferenceError::NonFinite {
                     feature: label.clone(),
                 },
@@ -403,7 +407,7 @@ fn select(
     })
 }
 
-fn reproject(p: &Polygon<f64>, crs: Crs) -> Result<Polygon<f64>, ReferenceError> {
+fn reproject(p: &Polygon<f64>, crs: &Crs) -> Result<Polygon<f64>, ReferenceError> {
     let ring = |r: &LineString<f64>| -> Result<LineString<f64>, ReferenceError> {
         r.0.iter()
             .map(|c| {
@@ -419,7 +423,7 @@ fn reproject(p: &Polygon<f64>, crs: Crs) -> Result<Polygon<f64>, ReferenceError>
                     Err(ReferenceError::NotLonLat {
                         x: c.x,
                         y: c.y,
-                        crs: format!("{} (EPSG:{})", crs.name(), crs.epsg()),
+                        crs: crs.label(),
                     })
                 }
             })

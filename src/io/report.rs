@@ -189,10 +189,13 @@ pub struct GeodesicReport {
 /// The GIS products.
 #[derive(Debug, Clone, Serialize)]
 pub struct ProductsReport {
-    /// CRS of the rasters and the point cloud, `EPSG:326zz` or `EPSG:327zz`.
+    /// CRS of the rasters and the point cloud, `EPSG:N`: the UTM zone (`EPSG:326zz`,
+    /// `EPSG:327zz`) unless another was asked for.
     pub crs: String,
-    /// The UTM zone's name.
-    pub utm_zone: String,
+    /// The CRS's name, e.g. `WGS 84 / UTM zone 18N`.
+    pub crs_name: String,
+    /// The UTM zone's name when the CRS is a WGS 84 / UTM zone, else `None`.
+    pub utm_zone: Option<String>,
     /// Raster cell side, metres.
     pub cell_size_m: f64,
     /// Raster columns.
@@ -238,8 +241,12 @@ impl ProductsReport {
     pub fn new(p: &Products) -> ProductsReport {
         let g = &p.rasters.grid;
         ProductsReport {
-            crs: format!("EPSG:{}", p.zone().epsg()),
-            utm_zone: p.zone().name(),
+            crs: format!("EPSG:{}", p.epsg()),
+            crs_name: p.crs().name(),
+            utm_zone: match p.crs() {
+                crate::crs::Crs::Utm(zone) => Some(zone.name()),
+                _ => None,
+            },
             cell_size_m: g.cell_size_m,
             cols: g.cols,
             rows: g.rows,

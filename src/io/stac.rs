@@ -76,7 +76,7 @@ pub struct StacItem {
     pub datetime: String,
     /// The island footprint: lon/lat polygons (WGS 84 degrees), rings of `[lon, lat]`.
     pub polygons: Vec<Vec<Vec<[f64; 2]>>>,
-    /// EPSG code of the item's main CRS (the UTM zone of the rasters).
+    /// EPSG code of the item's main CRS (the rasters' CRS: the UTM zone unless another was asked for).
     pub epsg: u32,
     /// Free properties (e.g. `atoll:area_m2`).
     pub properties: Map<String, Value>,

@@ -1,8 +1,16 @@
 use super::*;
 use crate::geodesy::Geodetic;
-use crate::utm::from_utm;
+use crate::utm::{from_utm, to_utm, UtmZone};
 use geo::{Area, Coord, LineString, Polygon};
 use rand::{Rng, SeedableRng};
+
+/// The UTM zone of products built without a configured CRS.
+fn zone(p: &Rasters) -> UtmZone {
+    match p.crs {
+        Crs::Utm(z) => z,
+        ref other => panic!("not UTM: {other:?}"),
+    }
+}
 
 fn frame() -> LocalFrame {
     // Liberty Island (WGS 84), UTM zone 18N.
@@ -83,16 +91,16 @@ fn slope_island_heights_gaps_nodata_and_footprint() {
     let (pts, cols) = points(200_000, 1);
     let cfg = RastersConfig::default();
     let p = build_rasters(&pts, Some(&cols), &f, &coast(), 0.5, &cfg).unwrap();
-    assert_eq!(p.zone.epsg(), 32618);
+    assert_eq!(p.crs.epsg(), Some(32618));
     let g = p.grid;
     // Aligned to whole metres, covering the coastline plus a cell.
     assert_eq!(g.origin_x_m, g.origin_x_m.round());
     assert_eq!(g.origin_y_m, g.origin_y_m.round());
-    let coast_utm: MultiPolygon<f64> = coast().map_coords(|c| {
-        let q = utm_of_enu(&f, p.zone, c.x, c.y);
+    let coast_xy: MultiPolygon<f64> = coast().map_coords(|c| {
+        let q = utm_of_enu(&f, zone(&p), c.x, c.y);
         Coord { x: q[0], y: q[1] }
     });
-    let bb = coast_utm.bounding_rect().unwrap();
+    let bb = coast_xy.bounding_rect().unwrap();
     assert!(g.origin_x_m <= bb.min().x - 1.0 && g.origin_y_m <= bb.min().y - 1.0);
     assert!(g.origin_x_m + g.cols as f64 > bb.max().x + 1.0);
     assert!(g.origin_y_m + g.rows as f64 > bb.max().y + 1.0);
@@ -100,7 +108,7 @@ fn slope_island_heights_gaps_nodata_and_footprint() {
 
     // Footprint area = UTM polygon area within one cell row of its perimeter.
     let cells = p.footprint.data.iter().filter(|v| **v == 1).count() as f64;
-    let area_utm = coast_utm.unsigned_area();
+    let area_utm = coast_xy.unsigned_area();
     assert!(
         (cells - area_utm).abs() < 0.5 * 960.0,
         "{cells} vs {area_utm}"
@@ -113,7 +121,7 @@ fn slope_island_heights_gaps_nodata_and_footprint() {
         for col in 0..g.cols {
             let i = g.index(col, row);
             let c = g.cell_centre(col, row);
-            let q = utm_to_enu(&f, p.zone, c[0], c[1]);
+            let q = utm_to_enu(&f, zone(&p), c[0], c[1]);
             let h = p.height_m.data[i];
             if p.footprint.data[i] == 0 {
                 assert!(h.is_nan(), "{col} {row}");
@@ -153,7 +161,7 @@ fn slope_island_heights_gaps_nodata_and_footprint() {
         p.filled_cells
     );
     assert_eq!(p.occupied_cells + p.filled_cells, cells as usize);
-    assert_eq!(p.points_utm.len(), pts.len());
+    assert_eq!(p.points_xy.len(), pts.len());
 }
 
 #[test]
@@ -171,7 +179,7 @@ fn without_filling_gaps_stay_nodata_and_no_colours_no_ortho() {
     let g = p.grid;
     assert_eq!(g.origin_x_m % 2.0, 0.0);
     // Centre of the hole: no points, no fill.
-    let hole = utm_of_enu(&f, p.zone, 40.0, 30.0);
+    let hole = utm_of_enu(&f, zone(&p), 40.0, 30.0);
     let (c, r) = g.cell_of(hole[0], hole[1]).unwrap();
     assert_eq!(p.footprint.data[g.index(c, r)], 1);
     assert!(p.height_m.data[g.index(c, r)].is_nan());
@@ -281,7 +289,7 @@ fn write_sample_products_for_gdal() {
         &RastersConfig::default(),
     )
     .unwrap();
-    let epsg = p.zone.epsg();
+    let epsg = p.crs.epsg().unwrap();
     let write = |name: &str, bytes: Vec<u8>| std::fs::write(dir.join(name), bytes).unwrap();
     write(
         "heightmap.tif",
@@ -305,7 +313,7 @@ fn write_sample_products_for_gdal() {
         encode_las(
             &LasCloud {
                 colors: Some(&cols),
-                ..LasCloud::new(&p.points_utm)
+                ..LasCloud::new(&p.points_xy)
             },
             &LasMeta::new(epsg),
             LasCompression::Laz,
@@ -313,4 +321,50 @@ fn write_sample_products_for_gdal() {
         .unwrap(),
     );
     eprintln!("grid {:?}", p.grid);
+}
+
+#[test]
+fn a_configured_crs_holds_grid_coastline_and_points() {
+    // Matiu/Somes Island in NZTM (EPSG:2193) instead of its UTM zone 60S.
+    let f = LocalFrame::new(Geodetic {
+        latitude_deg: -41.2583,
+        longitude_deg: 174.8676,
+        height_m: 0.0,
+    });
+    let (pts, _) = points(20_000, 3);
+    let cfg = RastersConfig {
+        crs: Some(Crs::Nztm2193),
+        ..RastersConfig::default()
+    };
+    let p = build_rasters(&pts, None, &f, &coast(), 0.0, &cfg).unwrap();
+    assert_eq!(p.crs, Crs::Nztm2193);
+    let g = f.enu_to_geodetic(&Vector3::new(-100.0, -100.0, 0.0));
+    let (x, y) = Crs::Nztm2193.from_lonlat(g.longitude_deg, g.latitude_deg);
+    let first = p.coastline_xy.0[0].exterior().0[0];
+    assert!(
+        (first.x - x).abs() < 1e-6 && (first.y - y).abs() < 1e-6,
+        "{first:?}"
+    );
+    // NZTM eastings are near 1.76e6 m, UTM 60S ones near 3.2e5 m.
+    assert!(
+        (p.grid.origin_x_m - 1_756_357.0).abs() < 200.0,
+        "{:?}",
+        p.grid
+    );
+    let sq = p.points_xy[0];
+    let q = f.enu_to_geodetic(&Vector3::new(
+        f64::from(pts[0][0]),
+        f64::from(pts[0][1]),
+        f64::from(pts[0][2]),
+    ));
+    let (qx, qy) = Crs::Nztm2193.from_lonlat(q.longitude_deg, q.latitude_deg);
+    assert!((sq[0] - qx).abs() < 1e-6 && (sq[1] - qy).abs() < 1e-6);
+    for bad in [Crs::Wgs84LonLat, Crs::NyLongIsland2263] {
+        let cfg = RastersConfig {
+            crs: Some(bad),
+            ..RastersConfig::default()
+        };
+        let e = build_rasters(&pts, None, &f, &coast(), 0.0, &cfg).unwrap_err();
+        assert!(matches!(e, RastersError::Crs(_)), "{e:?}");
+    }
 }

@@ -376,7 +376,7 @@ mod tests {
             .unwrap();
         drop(db);
         let (features, crs) = read(&path).unwrap();
-        assert_eq!(crs.unwrap().epsg(), 2193);
+        assert_eq!(crs.unwrap().epsg(), Some(2193));
         assert_eq!(features.len(), 2);
         assert_eq!(features[0].polygons[0].interiors().len(), 1);
         assert_eq!(
