@@ -20,7 +20,7 @@
 //! **Any other CRS** needs PROJ: built with the cargo feature `proj`
 //! (`cargo build --release --features proj`; PROJ is compiled from source, which needs cmake, a
 //! C++ compiler, sqlite3 and libsqlite3-dev), [`Crs::from_epsg`] and [`Crs::from_prj_wkt`] hand
-//! every code or WKT the list above lacks to PROJ ([`Crs::Proj`], see `proj`), and the
+//! every code or WKT the list above lacks to PROJ (`Crs::Proj`, module `proj`), and the
 //! conversions go through PROJ's database. The CRSs above keep their pure-Rust conversion in
 //! both builds; the two agree to well under a millimetre (tests/crs_proj.rs). Without the
 //! feature such a CRS is refused with [`CrsError::UnsupportedEpsg`] or

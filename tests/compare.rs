@@ -196,7 +196,8 @@ fn with_proj_a_prj_of_any_crs_is_read() {
     assert!(f("iou") > 1.0 - 1e-7 && f("hausdorff_m") < 1e-3, "{j}");
     assert_eq!(
         j["reference_crs"].as_str().unwrap(),
-        "NAD_1983_StatePlane_New_York_Long_Island_FIPS_3104 (no EPSG code)"
+        // PROJ takes the EPSG name for the ESRI one; the .prj carries no code.
+        "NAD83 / New York Long Island (no EPSG code)"
     );
 }
 

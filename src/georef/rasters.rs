@@ -182,7 +182,10 @@ pub fn build_rasters(
     let enu_to_xy = |x: f64, y: f64, z: f64| {
         let g = frame.enu_to_geodetic(&Vector3::new(x, y, z));
         let (e, n) = crs.from_lonlat(g.longitude_deg, g.latitude_deg);
-        if e.is_finite() && n.is_finite() {
+        // A point without a position (NaN in, NaN out) falls in no cell, as before; a real
+        // position the CRS cannot hold is an error.
+        let no_position = !(g.longitude_deg.is_finite() && g.latitude_deg.is_finite());
+        if no_position || (e.is_finite() && n.is_finite()) {
             Ok([e, n, g.height_m])
         } else {
             Err(RastersError::OutsideCrs {
