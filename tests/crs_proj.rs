@@ -154,10 +154,13 @@ fn web_mercator_by_legacy_geojson_crs() {
         .starts_with("EPSG:3857 ("));
 }
 
+/// An EPSG code, its pure-Rust CRS and three (lon, lat) points in its area, degrees.
+type Case = (&'static str, Crs, [(f64, f64); 3]);
+
 #[test]
 fn proj_and_pure_rust_agree_below_a_millimetre() {
     // Points over each CRS's area, degrees.
-    let cases: [(&str, Crs, [(f64, f64); 3]); 4] = [
+    let cases: [Case; 4] = [
         (
             "EPSG:2263",
             Crs::NyLongIsland2263,
@@ -209,8 +212,14 @@ fn any_projected_metre_crs_for_products_geographic_and_feet_refused() {
     assert_eq!(state_plane.epsg(), Some(32118));
     assert_eq!(state_plane.unit_m(), Some(1.0));
     let wkt = state_plane.wkt();
-    assert!(wkt.starts_with(r#"PROJCS["NAD83 / New York Long Island",GEOGCS["NAD83","#), "{wkt}");
-    assert!(wkt.ends_with(r#"AUTHORITY["EPSG","32118"]]"#) && !wkt.contains('\n'), "{wkt}");
+    assert!(
+        wkt.starts_with(r#"PROJCS["NAD83 / New York Long Island",GEOGCS["NAD83","#),
+        "{wkt}"
+    );
+    assert!(
+        wkt.ends_with(r#"AUTHORITY["EPSG","32118"]]"#) && !wkt.contains('\n'),
+        "{wkt}"
+    );
     assert!(state_plane.clone().for_products().is_ok());
     let e = Crs::parse_code("EPSG:4269").unwrap().for_products(); // NAD83, degrees
     assert!(e.unwrap_err().to_string().contains("geographic"));
