@@ -284,16 +284,9 @@ fn run_with_crs_writes_rasters_and_laz_in_it() {
         );
         assert!(x0 < cx && cx < x1 && y0 < cy && cy < y1, "{tif}: {corners}");
     }
-    let script = repo_root().join("tests/check_las.py");
-    let laz = out.join("island.laz");
-    let Some(text) = external(
-        "python3",
-        &[script.to_str().unwrap(), laz.to_str().unwrap()],
-        "PyPI laspy[lazrs] and pyproj",
-    ) else {
+    let Some(info) = common::laspy_info(&out.join("island.laz")) else {
         return;
     };
-    let info: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
     assert_eq!(info["crs_is_compound"], true, "{info}");
     assert_eq!(info["crs_horizontal_epsg"], 32118, "{info}");
     let (mins, maxs) = (&info["mins"], &info["maxs"]);

@@ -536,16 +536,9 @@ fn sample_products_hold_no_floaters() {
 fn laspy_reads_the_laz_header_classes_and_vertical_reference() {
     let (_, out) = clean_run();
     let report = read_json(&out.join("report.json"));
-    let script = repo_root().join("tests/check_las.py");
-    let laz = out.join("island.laz");
-    let Some(text) = external(
-        "python3",
-        &[script.to_str().unwrap(), laz.to_str().unwrap()],
-        "PyPI laspy[lazrs] and pyproj",
-    ) else {
+    let Some(info) = common::laspy_info(&out.join("island.laz")) else {
         return;
     };
-    let info: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
     eprintln!("laspy: {info}");
     assert_eq!(info["version"], "1.4");
     assert_eq!(info["point_format"], 7, "RGB points");

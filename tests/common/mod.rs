@@ -173,3 +173,15 @@ pub fn external(tool: &str, args: &[&str], install: &str) -> Option<String> {
         }
     }
 }
+
+/// What laspy and pyproj read from a LAS/LAZ file (`tests/check_las.py`: version, counts, VLRs,
+/// CRS, classes, bounds); `None` where they are not installed (see [`external`]).
+pub fn laspy_info(laz: &Path) -> Option<serde_json::Value> {
+    let script = repo_root().join("tests/check_las.py");
+    let text = external(
+        "python3",
+        &[script.to_str().unwrap(), laz.to_str().unwrap()],
+        "PyPI laspy[lazrs] and pyproj",
+    )?;
+    Some(serde_json::from_str(text.trim()).unwrap())
+}
