@@ -24,6 +24,7 @@
 //! [`VoteCounts::add_frame`] votes one frame on one thread; [`vote_frames`] votes whole orbits,
 //! frames in parallel, several configurations from one projection.
 
+mod blocks;
 mod frames;
 #[cfg(test)]
 mod frames_tests;

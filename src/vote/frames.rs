@@ -14,6 +14,7 @@
 //! the same per-frame code for one frame. Measured on 10 M points and 150 full-HD frames: see
 //! docs/performance.md.
 
+use super::blocks::{decide, DepthGroups, MaskTiles, Reach, HIDDEN, SUB};
 use super::order::spatial_order;
 use super::pass2::{pass2, BitMask, Test, OUTSIDE};
 use super::zbuffer::{Projector, Run, ZBuffer};
@@ -43,6 +44,11 @@ pub struct FramesVoteConfig {
     /// Vote the points in a spatial (Z-order) order, for cache locality (default true). The
     /// counts come back in the cloud's order either way; off, the order is the cloud's.
     pub spatial_order: bool,
+    /// Count whole blocks of spatially sorted points at once where they land on one mask
+    /// value and one visibility verdict ([`super::blocks`]). The counts are the same either
+    /// way; only the work differs. Default false: on the 1 M-point bench scene the per-frame
+    /// summaries cost more than the blocks they decide save (docs/performance.md).
+    pub block_decisions: bool,
 }
 
 /// Clouds smaller than this are voted in their own order: sorting would cost more than it saves.
@@ -54,6 +60,7 @@ impl Default for FramesVoteConfig {
             workers: None,
             scratch_budget_bytes: 1 << 30,
             spatial_order: true,
+            block_decisions: false,
         }
     }
 }
@@ -211,7 +218,7 @@ where
                     if i >= frames {
                         break;
                     }
-                    match worker.frame(points, &boxes, i, configs, &load) {
+                    match worker.frame(points, &boxes, i, configs, tuning, &load) {
                         Ok(frame_stats) => {
                             let mut all = stats.lock().unwrap_or_else(|e| e.into_inner());
                             for (c, st) in frame_stats.into_iter().enumerate() {
@@ -320,6 +327,7 @@ impl Worker {
         boxes: &[BlockBox],
         i: usize,
         configs: &[VoteConfig],
+        tuning: &FramesVoteConfig,
         load: &F,
     ) -> Result<Vec<FrameStats>, FramesError<E>>
     where
@@ -329,6 +337,7 @@ impl Worker {
         let (camera, mask) = load(i).map_err(|source| FramesError::Load { frame: i, source })?;
         let mut counters: Vec<&mut [u32]> =
             self.counters.iter_mut().map(|c| c.as_mut_slice()).collect();
+        self.scratch.decide_blocks = tuning.block_decisions;
         vote_frame(
             points,
             boxes,
@@ -353,11 +362,34 @@ pub(crate) struct FrameScratch {
     bits: BitMask,
     /// Packed counters of one frame, for [`VoteCounts::add_frame`].
     pub(crate) packed: Vec<u32>,
+    /// The mask's tile summary and each z-buffer's threshold groups, for block decisions.
+    tiles: MaskTiles,
+    groups: Vec<DepthGroups>,
+    /// Per block, per configuration: what each point adds ([`UNDECIDED`] first: point by point).
+    fates: Vec<u32>,
+    /// Count decided blocks whole ([`FramesVoteConfig::block_decisions`]).
+    pub(crate) decide_blocks: bool,
+    /// Blocks of the last frame counted whole, [`SUB`] points each (in frame or not).
+    pub(crate) blocks_decided: usize,
+    /// Per block of [`SUB`] points, where pass 1 put them (empty without decisions).
+    reach: Vec<Reach>,
 }
+
+impl FrameScratch {
+    /// The last frame's block fates, one per configuration per block (empty without
+    /// decisions).
+    #[cfg(test)]
+    pub(crate) fn fates(&self) -> &[u32] {
+        &self.fates
+    }
+}
+
+/// Fate of a block that goes point by point.
+const UNDECIDED: u32 = u32::MAX;
 
 /// Votes one frame under each of `configs` (sharing `min_depth_m`, validated by the caller),
 /// skipping the blocks of [`BLOCK`] points whose bounding box (`boxes`, empty for none) is out
-/// of frame,
+/// of frame and, with `scratch.decide_blocks`, counting whole the blocks that [`super::blocks`] decides,
 /// adding to the packed counters `counters[c]` (`visible | votes << 16` per point, each as long
 /// as `points`; the caller keeps both halves below 2¹⁶ by voting at most [`MAX_FRAMES`] frames
 /// into them).
@@ -398,8 +430,18 @@ pub(crate) fn vote_frame(
     };
     let proj = Projector::new(camera, first.min_depth_m);
     let FrameScratch {
-        cache, zbufs, bits, ..
+        cache,
+        zbufs,
+        bits,
+        tiles,
+        groups,
+        fates,
+        blocks_decided,
+        reach,
+        decide_blocks,
+        ..
     } = scratch;
+    let decide_blocks = *decide_blocks;
     zbufs.resize_with(configs.len(), ZBuffer::default);
     let mut out = Vec::with_capacity(configs.len());
     let mut tests = Vec::with_capacity(configs.len());
@@ -413,51 +455,85 @@ pub(crate) fn vote_frame(
         });
     }
     cache.resize(points.len(), [OUTSIDE, 0]);
+    reach.clear();
+    if decide_blocks {
+        reach.resize(points.len().div_ceil(SUB), Reach::None);
+    }
     // A cell's minimum is the minimum of its pixels' minima: with a per-pixel buffer among
     // several (the paper's pass beside atoll's), the points are lowered into that one only and
     // the coarser buffers are reduced from it, one pass over the pixels instead of the points.
     let fine = zbufs.iter().position(|zb| zb.side() == 1);
     let in_frame = match (fine, zbufs.as_mut_slice()) {
-        (_, [a]) => pass1(&proj, points, boxes, cache, [a]),
+        (_, [a]) => pass1(&proj, points, boxes, cache, reach, [a]),
         (Some(f), many) => {
             let mut fine = std::mem::take(&mut many[f]);
-            let n = pass1(&proj, points, boxes, cache, [&mut fine]);
+            let n = pass1(&proj, points, boxes, cache, reach, [&mut fine]);
             for zb in many.iter_mut() {
                 zb.lower_from_pixels(&fine);
             }
             many[f] = fine;
             n
         }
-        (None, [a, b]) => pass1(&proj, points, boxes, cache, [a, b]),
+        (None, [a, b]) => pass1(&proj, points, boxes, cache, reach, [a, b]),
         (None, many) => {
             let mut n = 0;
             for zb in many {
-                n = pass1(&proj, points, boxes, cache, [zb]);
+                n = pass1(&proj, points, boxes, cache, reach, [zb]);
             }
             n
         }
     };
     bits.fill_from(mask);
-    let mut tests: Vec<Test<'_>> = zbufs
-        .iter_mut()
-        .zip(tests)
-        .zip(counters.iter_mut())
-        .map(|((zbuf, (growth, tolerance_m)), packed)| {
-            zbuf.make_thresholds(growth, tolerance_m);
-            Test {
-                zbuf,
-                packed,
-                visible_n: 0,
-                voted_n: 0,
+    for (zb, (growth, tolerance_m)) in zbufs.iter_mut().zip(tests) {
+        zb.make_thresholds(growth, tolerance_m);
+    }
+    let nc = configs.len();
+    fates.clear();
+    *blocks_decided = 0;
+    if decide_blocks {
+        tiles.fill_from(mask);
+        groups.resize_with(nc, DepthGroups::default);
+        for (g, zb) in groups.iter_mut().zip(zbufs.iter()) {
+            g.fill_from(zb);
+        }
+        fates.resize(reach.len() * nc, UNDECIDED);
+        for (r, fate) in reach.iter().zip(fates.chunks_exact_mut(nc)) {
+            let decided = match r {
+                Reach::None => {
+                    fate.fill(HIDDEN);
+                    true
+                }
+                Reach::Some => false,
+                Reach::All(fp) => decide(fp, tiles, groups, fate),
+            };
+            if decided {
+                *blocks_decided += 1;
+            } else {
+                fate[0] = UNDECIDED;
             }
+        }
+    }
+    let mut tests: Vec<Test<'_>> = zbufs
+        .iter()
+        .zip(counters.iter_mut())
+        .map(|(zbuf, packed)| Test {
+            zbuf,
+            packed,
+            visible_n: 0,
+            voted_n: 0,
         })
         .collect();
+    let fates = Fates {
+        fates,
+        stride: nc,
+        offset: 0,
+    };
     match tests.as_mut_slice() {
-        [a] => pass2(cache, bits, [a]),
-        [a, b] => pass2(cache, bits, [a, b]),
+        [a] => pass2_blocks(cache, bits, [a], &fates),
+        [a, b] => pass2_blocks(cache, bits, [a, b], &fates),
         many => {
-            for t in many {
-                pass2(cache, bits, [t]);
+            for (k, t) in many.iter_mut().enumerate() {
+                pass2_blocks(cache, bits, [t], &Fates { offset: k, ..fates });
             }
         }
     }
@@ -467,6 +543,72 @@ pub(crate) fn vote_frame(
         st.points_voted = t.voted_n;
     }
     Ok(out)
+}
+
+/// Block fates of one frame: configuration `offset + k` of block `b` at `b·stride + offset + k`
+/// (empty: every block point by point).
+#[derive(Clone, Copy)]
+struct Fates<'a> {
+    fates: &'a [u32],
+    stride: usize,
+    offset: usize,
+}
+
+impl Fates<'_> {
+    fn undecided(&self, block: usize) -> bool {
+        self.fates
+            .get(block * self.stride)
+            .is_none_or(|&f| f == UNDECIDED)
+    }
+
+    fn get(&self, block: usize, k: usize) -> u32 {
+        self.fates[block * self.stride + self.offset + k]
+    }
+}
+
+/// Pass 2 of one frame under the `N` tests: decided blocks of [`SUB`] points get their fate's counts whole, the
+/// runs of undecided blocks go point by point through [`pass2`].
+fn pass2_blocks<const N: usize>(
+    cache: &[[u32; 2]],
+    bits: &BitMask,
+    mut tests: [&mut Test<'_>; N],
+    fates: &Fates<'_>,
+) {
+    let (n, blocks) = (cache.len(), cache.len().div_ceil(SUB));
+    let range = |from: usize, to: usize| from * SUB..(to * SUB).min(n);
+    let mut b = 0;
+    while b < blocks {
+        if !fates.undecided(b) {
+            let r = range(b, b + 1);
+            for (k, t) in tests.iter_mut().enumerate() {
+                let add = fates.get(b, k);
+                if add != HIDDEN {
+                    t.packed[r.clone()].iter_mut().for_each(|c| *c += add);
+                    t.visible_n += r.len();
+                    t.voted_n += if add >> 16 != 0 { r.len() } else { 0 };
+                }
+            }
+            b += 1;
+            continue;
+        }
+        let start = b;
+        while b < blocks && fates.undecided(b) {
+            b += 1;
+        }
+        let r = range(start, b);
+        let mut sub: [Test<'_>; N] = tests.each_mut().map(|t| Test {
+            zbuf: t.zbuf,
+            packed: &mut t.packed[r.clone()],
+            visible_n: 0,
+            voted_n: 0,
+        });
+        pass2(&cache[r], bits, sub.each_mut());
+        let totals = sub.map(|s| (s.visible_n, s.voted_n));
+        for (t, (seen, voted)) in tests.iter_mut().zip(totals) {
+            t.visible_n += seen;
+            t.voted_n += voted;
+        }
+    }
 }
 
 /// Pass 1 of one frame: projects every point once, caches pixel and depth, and lowers each of
@@ -481,14 +623,15 @@ fn pass1<const N: usize>(
     points: &[[f32; 3]],
     boxes: &[BlockBox],
     cache: &mut [[u32; 2]],
+    reach: &mut [Reach],
     zbufs: [&mut ZBuffer; N],
 ) -> usize {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { pass1_avx2(proj, points, boxes, cache, zbufs) };
+        return unsafe { pass1_avx2(proj, points, boxes, cache, reach, zbufs) };
     }
-    pass1_portable(proj, points, boxes, cache, zbufs)
+    pass1_portable(proj, points, boxes, cache, reach, zbufs)
 }
 
 /// [`pass1`] compiled for AVX2.
@@ -502,9 +645,10 @@ unsafe fn pass1_avx2<const N: usize>(
     points: &[[f32; 3]],
     boxes: &[BlockBox],
     cache: &mut [[u32; 2]],
+    reach: &mut [Reach],
     zbufs: [&mut ZBuffer; N],
 ) -> usize {
-    pass1_portable(proj, points, boxes, cache, zbufs)
+    pass1_portable(proj, points, boxes, cache, reach, zbufs)
 }
 
 /// [`pass1`] for any CPU.
@@ -514,6 +658,7 @@ fn pass1_portable<const N: usize>(
     points: &[[f32; 3]],
     boxes: &[BlockBox],
     cache: &mut [[u32; 2]],
+    reach: &mut [Reach],
     mut zbufs: [&mut ZBuffer; N],
 ) -> usize {
     let mut in_frame = 0usize;
@@ -531,6 +676,12 @@ fn pass1_portable<const N: usize>(
             continue;
         }
         proj.project_block(pts, slots, OUTSIDE);
+        // Reach of each decision block (the culled ones stay `Reach::None`).
+        if let Some(reach) = reach.get_mut(b * (BLOCK / SUB)..) {
+            for (r, sub) in reach.iter_mut().zip(slots.chunks(SUB)) {
+                *r = Reach::of(sub);
+            }
+        }
         for &[uv, bits] in slots.iter() {
             if uv != OUTSIDE {
                 let (u, v) = (uv & 0xffff, uv >> 16);
@@ -562,7 +713,7 @@ pub(crate) struct BlockBox {
 /// The box of every block of [`BLOCK`] points, in order. Spatially sorted points make tight
 /// boxes, so whole blocks outside a frame are skipped without projecting their points. A block
 /// holding a non-finite coordinate is never culled.
-fn block_boxes(points: &[[f32; 3]]) -> Vec<BlockBox> {
+pub(crate) fn block_boxes(points: &[[f32; 3]]) -> Vec<BlockBox> {
     points
         .par_chunks(BLOCK)
         .map(|block| {

@@ -183,3 +183,139 @@ fn block_projection_matches_scalar_projection() {
         }
     }
 }
+
+/// Undulating ground with four towers standing on it (their roofs and walls hide the ground
+/// behind them) and a few points in the air: large smooth surfaces, and depth edges.
+fn towns_cloud(rng: &mut ChaCha8Rng, n: usize) -> Vec<[f32; 3]> {
+    use rand::Rng;
+    let towers = [(-30.0, -25.0), (20.0, -10.0), (-5.0, 30.0), (35.0, 35.0)];
+    (0..n)
+        .map(|_| {
+            let x: f64 = rng.gen_range(-60.0..60.0);
+            let y: f64 = rng.gen_range(-60.0..60.0);
+            let ground = 3.0 * (x / 10.0).sin() * (y / 13.0).cos();
+            let tower = towers
+                .iter()
+                .any(|&(tx, ty): &(f64, f64)| (x - tx).abs() < 6.0 && (y - ty).abs() < 6.0);
+            let z = if tower {
+                // Roof or wall.
+                if rng.gen_bool(0.5) {
+                    ground + 20.0
+                } else {
+                    ground + rng.gen_range(0.0..20.0)
+                }
+            } else if rng.gen_bool(0.005) {
+                rng.gen_range(0.0..25.0)
+            } else {
+                ground
+            };
+            [x as f32, y as f32, z as f32]
+        })
+        .collect()
+}
+
+/// A mask of one or two discs: large uniform areas and curved edges.
+fn disc_mask(rng: &mut ChaCha8Rng, w: u32, h: u32) -> Mask {
+    use rand::Rng;
+    let discs: Vec<(f64, f64, f64)> = (0..rng.gen_range(1..=2))
+        .map(|_| {
+            (
+                rng.gen_range(0.0..f64::from(w)),
+                rng.gen_range(0.0..f64::from(h)),
+                rng.gen_range(20.0..f64::from(w) / 2.0),
+            )
+        })
+        .collect();
+    let bits = (0..w * h)
+        .map(|p| {
+            let (u, v) = (f64::from(p % w), f64::from(p / w));
+            discs.iter().any(|&(x, y, r)| (u - x).hypot(v - y) < r)
+        })
+        .collect();
+    Mask::new(w, h, bits).unwrap()
+}
+
+/// The block decisions give the per-point vote's counts exactly: frame by frame on seeded
+/// scenes (both z-buffer settings, each alone and both together), and over whole orbits
+/// through `vote_frames` with both island rules; and they decide many blocks every way.
+#[test]
+fn block_decisions_match_per_point_counts() {
+    use super::blocks::HIDDEN;
+    use super::frames::{block_boxes, vote_frame, FrameScratch};
+    let (w, h) = (320, 240);
+    let configs = [VoteConfig::default(), VoteConfig::paper()];
+    let mut fates_seen = [0usize; 4]; // undecided, hidden or culled, seen, voted
+    for seed in 0..3u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(40 + seed);
+        let points = towns_cloud(&mut rng, 120_000);
+        let views: Vec<(Camera, Mask)> = (0..6)
+            .map(|_| (random_camera(&mut rng, w, h), disc_mask(&mut rng, w, h)))
+            .collect();
+        // Frame by frame, on the cloud in Z-order (as vote_frames votes it).
+        let order = super::order::spatial_order(&points).unwrap();
+        let sorted: Vec<[f32; 3]> = order.iter().map(|&i| points[i as usize]).collect();
+        let boxes = block_boxes(&sorted);
+        for (cam, mask) in &views {
+            for set in [&configs[..1], &configs[1..], &configs[..]] {
+                let vote = |decide: bool| {
+                    let mut counters = vec![vec![0u32; sorted.len()]; set.len()];
+                    let mut refs: Vec<&mut [u32]> =
+                        counters.iter_mut().map(|c| c.as_mut_slice()).collect();
+                    let mut scratch = FrameScratch::default();
+                    scratch.decide_blocks = decide;
+                    let stats =
+                        vote_frame(&sorted, &boxes, cam, mask, set, &mut refs, &mut scratch)
+                            .unwrap();
+                    (counters, stats, scratch)
+                };
+                let (per_point, stats, _) = vote(false);
+                let (blocks, block_stats, scratch) = vote(true);
+                for (c, (a, b)) in per_point.iter().zip(&blocks).enumerate() {
+                    if let Some(i) = (0..a.len()).find(|&i| a[i] != b[i]) {
+                        panic!(
+                            "seed {seed}, config {:?}, sorted point {i}: per point {:#x}, \
+                             blocks {:#x}",
+                            set[c], a[i], b[i]
+                        );
+                    }
+                }
+                assert_eq!(stats, block_stats);
+                for fate in scratch.fates().chunks(set.len()) {
+                    let decided = fate[0] != u32::MAX;
+                    for &f in &fate[..if decided { fate.len() } else { 1 }] {
+                        let kind = match f {
+                            u32::MAX => 0,
+                            HIDDEN => 1,
+                            1 => 2,
+                            _ => 3,
+                        };
+                        fates_seen[kind] += 1;
+                    }
+                }
+            }
+        }
+        // Whole orbits, several workers, in the cloud's order again.
+        let load = |i: usize| -> Result<(Camera, Mask), std::io::Error> { Ok(views[i].clone()) };
+        let run = |block_decisions: bool| {
+            let tuning = FramesVoteConfig {
+                workers: Some(2),
+                block_decisions,
+                ..FramesVoteConfig::default()
+            };
+            vote_frames(&points, views.len(), &configs, &tuning, load, &|_| {}).unwrap()
+        };
+        let (per_point, blocks) = (run(false), run(true));
+        assert_eq!(per_point, blocks, "seed {seed}");
+        for rule in [VoteRule::default(), VoteRule::paper()] {
+            for (a, b) in per_point.iter().zip(&blocks) {
+                assert_eq!(a.counts.classify(&rule), b.counts.classify(&rule));
+            }
+        }
+        assert!(per_point[1].counts.votes.iter().any(|&v| v >= 3));
+    }
+    eprintln!("block fates (undecided, hidden/culled, seen, voted): {fates_seen:?}");
+    assert!(
+        fates_seen.iter().all(|&k| k >= 200),
+        "the scenes should exercise every fate: {fates_seen:?}"
+    );
+}
