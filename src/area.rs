@@ -17,6 +17,7 @@
 mod bootstrap;
 mod density;
 mod paper;
+mod refine;
 mod robust;
 mod spacing;
 

@@ -29,7 +29,6 @@ use crate::coastline::{
 use crate::cloud::outliers::{find_outliers, OutlierConfig, OutlierStats};
 use crate::geodesy::{enu_polygon_to_lonlat, LocalFrame};
 use crate::measure::Measurement;
-use crate::raster::{GridSpec, Raster};
 use crate::utm::UtmZone;
 use classify::{classify_points, ClassifyConfig, PointClass};
 use geo::orient::{Direction, Orient};
@@ -54,6 +53,13 @@ pub struct GeorefConfig {
     pub outliers: Option<OutlierConfig>,
     /// ASPRS classes of the island points (ground, water, noise).
     pub classify: ClassifyConfig,
+    /// The coastline is traced on a coverage field this many times finer than the density grid
+    /// (its density unchanged, see [`DensityGrid::fine_coverage`](crate::area::DensityGrid::fine_coverage));
+    /// 1 traces on the density grid itself. Default 2: on the accuracy matrix it brought the
+    /// mean boundary offset of Liberty Island's and Matiu/Somes's scenes from 0.95 and 2.73 m
+    /// to 0.84 and 2.03 m (and their clean Hausdorff distances from 5.0 and 8.0 m to 3.9 and
+    /// 5.6 m), but moved the sparse 3 km island's from 3.71 to 4.01 m (docs/method.md).
+    pub trace_refinement: usize,
 }
 
 impl Default for GeorefConfig {
@@ -65,6 +71,7 @@ impl Default for GeorefConfig {
             rings: RingEvidenceConfig::default(),
             outliers: Some(OutlierConfig::default()),
             classify: ClassifyConfig::default(),
+            trace_refinement: 2,
         }
     }
 }
@@ -141,8 +148,9 @@ impl Products {
     }
 }
 
-/// Georeferences a measurement: traces the coastline on the robust area's coverage grid (at the
-/// iso level whose area equals the headline area), converts it exactly to WGS 84 and UTM, and
+/// Georeferences a measurement: traces the coastline on a coverage field finer than the robust
+/// area's density grid ([`GeorefConfig::trace_refinement`]; at the iso level whose area equals
+/// the headline area), converts it exactly to WGS 84 and UTM, and
 /// builds the UTM rasters and points with heights above the observed sea surface ([`sea_surface`]).
 ///
 /// ```no_run
@@ -153,17 +161,18 @@ impl Products {
 /// # Ok(()) }
 /// ```
 pub fn georeference(m: &Measurement, cfg: &GeorefConfig) -> Result<Products, GeorefError> {
-    let grid = &m.robust.grid;
-    let field = Raster {
-        spec: GridSpec {
-            origin_x_m: grid.origin_x_m,
-            origin_y_m: grid.origin_y_m,
-            cell_size_m: grid.cell_size_m,
-            cols: grid.cols,
-            rows: grid.rows,
-        },
-        data: grid.coverage(),
-    };
+    let island_xy: Vec<[f64; 2]> = m
+        .aligned_cloud
+        .positions
+        .iter()
+        .zip(&m.island)
+        .filter(|(_, f)| **f)
+        .map(|(p, _)| [f64::from(p[0]), f64::from(p[1])])
+        .collect();
+    let field = m
+        .robust
+        .grid
+        .fine_coverage(&island_xy, cfg.trace_refinement);
     let coastline_cfg = CoastlineConfig {
         target_area_m2: Some(m.robust.area_m2),
         ..cfg.coastline.clone()

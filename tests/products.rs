@@ -209,11 +209,14 @@ fn shapely_and_pyproj_agree_on_iou_and_geodesic_area() {
     let check: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
     assert_eq!(check["valid"], true, "shapely finds the coastline valid");
     assert!(check["iou"].as_f64().unwrap() >= 0.95, "{check}");
+    // The file's coordinates are rounded to 7 decimals: every vertex moves by at most 0.56 cm,
+    // so the area can move by at most perimeter × 0.56 cm (plus a term in the square of it).
     let ours = report["geodesic"]["area_m2"].as_f64().unwrap();
     let theirs = check["geodesic_area_m2"].as_f64().unwrap();
+    let bound_m2 = report["geodesic"]["perimeter_m"].as_f64().unwrap() * 0.006;
     assert!(
-        (ours / theirs - 1.0).abs() < 1e-6,
-        "geodesic area {ours} vs pyproj {theirs}"
+        (ours - theirs).abs() < bound_m2,
+        "geodesic area {ours} vs pyproj {theirs} (rounding bound {bound_m2} m²)"
     );
     // The file's coordinates are rounded to 7 decimals (≤ 0.6 cm): a perimeter of ~1.3 km over
     // ~1000 vertices moves by well under 1e-4 of its length.

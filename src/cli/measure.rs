@@ -134,6 +134,10 @@ pub struct MeasureOptions {
     /// they call it land).
     #[arg(long)]
     pub keep_all_rings: bool,
+    /// Trace the coastline on a coverage field this many times finer than the density grid
+    /// (1 traces on the density grid itself).
+    #[arg(long, default_value_t = GeorefConfig::default().trace_refinement, value_name = "K")]
+    pub trace_refinement: usize,
     /// Ruler of the headline coastline length, metres (default: the smallest ladder ruler of
     /// at least two grid cells).
     #[arg(long, value_name = "M")]
@@ -169,6 +173,13 @@ impl MeasureOptions {
         }
         cfg.coastline.headline_ruler_m = check(self.ruler, "ruler")?;
         cfg.rings.enabled = !self.keep_all_rings;
+        if !(1..=8).contains(&self.trace_refinement) {
+            return Err(UsageError(format!(
+                "--trace-refinement must be between 1 and 8, got {}",
+                self.trace_refinement
+            )));
+        }
+        cfg.trace_refinement = self.trace_refinement;
         Ok(Some(cfg))
     }
 
