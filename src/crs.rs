@@ -48,8 +48,9 @@ use lcc::Lcc2sp;
 /// One US survey foot, metres.
 pub const US_SURVEY_FOOT_M: f64 = 1200.0 / 3937.0;
 
-/// NAD83 / New York Long Island (ftUS), EPSG:2263, with offsets in metres.
-const NY_LONG_ISLAND: Lcc2sp = Lcc2sp {
+/// The cone of NAD83 / New York Long Island: EPSG:2263's projection with its offsets in metres
+/// (EPSG:2263 is it in US survey feet, EPSG:32118 in metres).
+pub const NY_LONG_ISLAND: Lcc2sp = Lcc2sp {
     lat1_deg: 41.0 + 2.0 / 60.0,
     lat2_deg: 40.0 + 40.0 / 60.0,
     lat0_deg: 40.0 + 10.0 / 60.0,

@@ -9,7 +9,7 @@ use atoll::crs::Crs;
 use atoll::geodesy::lonlat_polygon_to_enu;
 use atoll::geodesy::{Geodetic, LocalFrame};
 use atoll::io::outline::read_outline_file;
-use common::{external, read_json, repo_root, Harness};
+use common::{external, read_json, repo_root, Harness, NY_32118_PRJ};
 use geo::{Centroid, LineString, MultiPolygon, Polygon};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -145,24 +145,10 @@ fn liberty_against_itself_in_ny_state_plane_feet() {
     );
 }
 
-/// ESRI's `.prj` of NAD83 / New York Long Island in metres (EPSG:32118; pyproj 3.7
-/// `to_wkt("WKT1_ESRI")`), a CRS the pure-Rust list lacks.
-const NY_32118_PRJ: &str = r#"PROJCS["NAD_1983_StatePlane_New_York_Long_Island_FIPS_3104",GEOGCS["GCS_North_American_1983",DATUM["D_North_American_1983",SPHEROID["GRS_1980",6378137.0,298.257222101]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]],PROJECTION["Lambert_Conformal_Conic"],PARAMETER["False_Easting",300000.0],PARAMETER["False_Northing",0.0],PARAMETER["Central_Meridian",-74.0],PARAMETER["Standard_Parallel_1",41.0333333333333],PARAMETER["Standard_Parallel_2",40.6666666666667],PARAMETER["Latitude_Of_Origin",40.1666666666667],UNIT["Meter",1.0]]"#;
-
 /// A Shapefile in EPSG:32118 (projected without PROJ: EPSG:2263's cone in metres).
 fn ny_metres_shapefile(h: &Harness) -> std::path::PathBuf {
     let shp = h.path("ny_m.shp");
-    let (lcc, ft) = (
-        atoll::crs::lcc::Lcc2sp {
-            lat1_deg: 41.0 + 2.0 / 60.0,
-            lat2_deg: 40.0 + 40.0 / 60.0,
-            lat0_deg: 40.0 + 10.0 / 60.0,
-            lon0_deg: -74.0,
-            false_easting_m: 300_000.0,
-            false_northing_m: 0.0,
-        },
-        atoll::crs::US_SURVEY_FOOT_M,
-    );
+    let (lcc, ft) = (atoll::crs::NY_LONG_ISLAND, atoll::crs::US_SURVEY_FOOT_M);
     // The same cone as EPSG:2263's.
     let (x, y) = Crs::NyLongIsland2263.from_lonlat(-74.0445, 40.6892);
     let (mx, my) = lcc.forward(-74.0445, 40.6892);

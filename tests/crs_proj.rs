@@ -6,32 +6,17 @@
 //! installed; required with `ATOLL_REQUIRE_TOOLS=1`).
 //!
 //! The fixtures are projected without PROJ, so the test is independent of it: EPSG:32118 is the
-//! Lambert Conformal Conic of EPSG:2263 with its offsets in metres ([`Lcc2sp`]), EPSG:3857 the
+//! Lambert Conformal Conic of EPSG:2263 with its offsets in metres ([`atoll::crs::NY_LONG_ISLAND`]), EPSG:3857 the
 //! spherical Mercator in closed form.
 #![cfg(feature = "proj")]
 
 mod common;
 
-use atoll::crs::lcc::Lcc2sp;
 use atoll::crs::proj::ProjCrs;
-use atoll::crs::Crs;
+use atoll::crs::{Crs, NY_LONG_ISLAND};
 use atoll::io::outline::read_outline_file;
-use common::{external, read_json, repo_root, Harness};
+use common::{external, read_json, repo_root, Harness, NY_32118_PRJ};
 use geo::{Centroid, MultiPolygon};
-
-/// NAD83 / New York Long Island (EPSG:32118), metres: EPSG:2263's projection.
-const NY_32118: Lcc2sp = Lcc2sp {
-    lat1_deg: 41.0 + 2.0 / 60.0,
-    lat2_deg: 40.0 + 40.0 / 60.0,
-    lat0_deg: 40.0 + 10.0 / 60.0,
-    lon0_deg: -74.0,
-    false_easting_m: 300_000.0,
-    false_northing_m: 0.0,
-};
-
-/// EPSG:32118 as ESRI writes a `.prj` (pyproj 3.7 `CRS.from_epsg(32118).to_wkt("WKT1_ESRI")`);
-/// the pure-Rust list does not know it.
-const NY_32118_PRJ: &str = r#"PROJCS["NAD_1983_StatePlane_New_York_Long_Island_FIPS_3104",GEOGCS["GCS_North_American_1983",DATUM["D_North_American_1983",SPHEROID["GRS_1980",6378137.0,298.257222101]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]],PROJECTION["Lambert_Conformal_Conic"],PARAMETER["False_Easting",300000.0],PARAMETER["False_Northing",0.0],PARAMETER["Central_Meridian",-74.0],PARAMETER["Standard_Parallel_1",41.0333333333333],PARAMETER["Standard_Parallel_2",40.6666666666667],PARAMETER["Latitude_Of_Origin",40.1666666666667],UNIT["Meter",1.0]]"#;
 
 fn liberty() -> MultiPolygon<f64> {
     read_outline_file(&repo_root().join("samples/liberty/outline.geojson")).unwrap()
@@ -114,7 +99,7 @@ fn assert_identical(j: &serde_json::Value) {
 #[test]
 fn a_crs_only_proj_knows_compares_to_the_millimetre() {
     let h = Harness::new();
-    let lcc = |lon, lat| NY_32118.forward(lon, lat);
+    let lcc = |lon, lat| NY_LONG_ISLAND.forward(lon, lat);
     // GeoJSON naming EPSG:32118 in a legacy crs member.
     let named = h.path("named.geojson");
     let crs_urn = Some("urn:ogc:def:crs:EPSG::32118");
@@ -251,7 +236,7 @@ fn run_with_crs_writes_rasters_and_laz_in_it() {
     assert!(qgs.contains("<authid>EPSG:32118</authid>"));
     // The island's centroid, projected without PROJ, lies inside every raster.
     let c = liberty().centroid().unwrap();
-    let (cx, cy) = NY_32118.forward(c.x(), c.y());
+    let (cx, cy) = NY_LONG_ISLAND.forward(c.x(), c.y());
     let pgw = std::fs::read_to_string(out.join("heightmap.pgw")).unwrap();
     let v: Vec<f64> = pgw.lines().map(|l| l.trim().parse().unwrap()).collect();
     assert!(
