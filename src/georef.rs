@@ -20,8 +20,10 @@
 pub mod classify;
 pub mod evidence;
 pub mod rasters;
+pub mod sea;
 
 pub use evidence::{judge_rings, verdict_from_counts, PointEvidence, RingEvidenceConfig};
+pub use sea::{sea_surface, SeaSurfaceConfig};
 
 use crate::coastline::{
     divider_length, trace, Coastline, CoastlineConfig, CoastlineError, RingVerdict,
@@ -31,6 +33,9 @@ use crate::cloud::outliers::{find_outliers, OutlierConfig, OutlierStats};
 use crate::crs::Crs;
 use crate::geodesy::{enu_polygon_to_lonlat, LocalFrame};
 use crate::measure::Measurement;
+use crate::shore::{
+    refine_shore, shore_interval, ShoreConfig, ShoreError, ShoreInterval, ShoreReport, ShoreViews,
+};
 use classify::{classify_points, ClassifyConfig, PointClass};
 use geo::orient::{Direction, Orient};
 use geo::{GeodesicArea, Polygon};
@@ -64,6 +69,11 @@ pub struct GeorefConfig {
     /// to 0.84 and 2.03 m (and their clean Hausdorff distances from 5.0 and 8.0 m to 3.9 and
     /// 5.6 m), but moved the sparse 3 km island's from 3.71 to 4.01 m (docs/method.md).
     pub trace_refinement: usize,
+    /// Re-deciding the band along the traced coastline by the masks ([`crate::shore`]) when the
+    /// views are given ([`georeference_with_views`]); `None` keeps the traced coastline.
+    pub shore: Option<ShoreConfig>,
+    /// Which points measure the sea surface, the datum of heights and of the shore's probes.
+    pub sea: SeaSurfaceConfig,
 }
 
 impl Default for GeorefConfig {
@@ -77,6 +87,8 @@ impl Default for GeorefConfig {
             outliers: Some(OutlierConfig::default()),
             classify: ClassifyConfig::default(),
             trace_refinement: 2,
+            shore: Some(ShoreConfig::default()),
+            sea: SeaSurfaceConfig::default(),
         }
     }
 }
@@ -90,6 +102,9 @@ pub enum GeorefError {
     /// The raster products could not be built.
     #[error("building the raster products")]
     Rasters(#[from] RastersError),
+    /// The shore band could not be re-decided by the masks.
+    #[error("refining the shore by the masks")]
+    Shore(#[from] ShoreError),
 }
 
 /// The height datum of the products.
@@ -99,6 +114,10 @@ pub struct HeightDatum {
     pub offset_m: f64,
     /// Number of points it was measured on (0 when none qualified and the ellipsoid is used).
     pub points: usize,
+    /// Standard deviation of the medians of the sea points in eight sectors round the island,
+    /// metres: how far the observed sea surface tilts or bends (the reconstruction's leftover
+    /// drift), 0 when fewer than two sectors hold points.
+    pub sector_sd_m: f64,
 }
 
 /// One island of the coastline, georeferenced, in the order of `Coastline::islands`.
@@ -144,6 +163,32 @@ pub struct Products {
     /// ASPRS class of each island point, in the order of `rasters.points_xy`
     /// ([`classify::classify_points`]).
     pub point_classes: Vec<PointClass>,
+    /// What the shore refinement did (`None`: not run).
+    pub shore: Option<ShoreReport>,
+    /// The interval of the refined coastline's area, the headline when the shore was refined.
+    pub shore_interval: Option<ShoreInterval>,
+}
+
+impl Products {
+    /// The headline area, m² (planar, local ENU): the coastline's own area when the shore was
+    /// refined by the masks, `None` otherwise (the points' estimate stands).
+    pub fn shore_area_m2(&self) -> Option<f64> {
+        self.shore_interval.map(|_| self.coastline.area_m2())
+    }
+
+    /// The headline area of `m` georeferenced here, m²: [`Products::shore_area_m2`], else the
+    /// points' estimate.
+    pub fn headline_area_m2(&self, m: &Measurement) -> f64 {
+        self.shore_area_m2().unwrap_or(m.robust.area_m2)
+    }
+
+    /// The interval of [`Products::headline_area_m2`], m², and its confidence.
+    pub fn headline_interval_m2(&self, m: &Measurement) -> ([f64; 2], f64) {
+        self.shore_interval
+            .map_or((m.interval.interval_m2, m.interval.confidence), |i| {
+                (i.interval_m2, i.confidence)
+            })
+    }
 }
 
 impl Products {
@@ -172,6 +217,16 @@ impl Products {
 /// # Ok(()) }
 /// ```
 pub fn georeference(m: &Measurement, cfg: &GeorefConfig) -> Result<Products, GeorefError> {
+    georeference_with_views(m, cfg, None)
+}
+
+/// [`georeference`], with the band along the traced coastline re-decided by the masks seen
+/// through `views` ([`crate::shore`], [`GeorefConfig::shore`]).
+pub fn georeference_with_views(
+    m: &Measurement,
+    cfg: &GeorefConfig,
+    views: Option<&ShoreViews<'_>>,
+) -> Result<Products, GeorefError> {
     let island_xy: Vec<[f64; 2]> = m
         .aligned_cloud
         .positions
@@ -189,6 +244,30 @@ pub fn georeference(m: &Measurement, cfg: &GeorefConfig) -> Result<Products, Geo
         ..cfg.coastline.clone()
     };
     let mut coastline = trace(&field, &coastline_cfg)?;
+    let datum = sea_surface(m, &field, &coastline, &cfg.sea);
+    let mut shore = None;
+    let coastline_cfg = match (views, &cfg.shore) {
+        (Some(views), Some(sc)) => {
+            let (fine, report) = refine_shore(
+                &field,
+                coastline.iso_level,
+                &coastline.multipolygon(),
+                datum.offset_m,
+                views,
+                sc,
+            )?;
+            let refined_cfg = CoastlineConfig {
+                target_area_m2: None,
+                iso_level: 0.5,
+                headline_ruler_m: Some(coastline.headline.ruler_m),
+                ..cfg.coastline.clone()
+            };
+            coastline = trace(&fine, &refined_cfg)?;
+            shore = Some(report);
+            refined_cfg
+        }
+        _ => coastline_cfg,
+    };
     let evidence = judge_rings(
         &coastline,
         &PointEvidence {
@@ -199,8 +278,15 @@ pub fn georeference(m: &Measurement, cfg: &GeorefConfig) -> Result<Products, Geo
         &cfg.rings,
     );
     let rings = coastline.retain_rings(&coastline_cfg, &evidence)?;
+    let shore_interval = shore.as_ref().map(|r| {
+        shore_interval(
+            coastline.area_m2(),
+            r,
+            datum.sector_sd_m,
+            m.interval.confidence,
+        )
+    });
     let frame = LocalFrame::new(m.origin);
-    let datum = sea_surface(m);
     let island = m.aligned_cloud.select(&m.island);
     let (island, outliers) = match &cfg.outliers {
         Some(oc) => {
@@ -259,32 +345,7 @@ pub fn georeference(m: &Measurement, cfg: &GeorefConfig) -> Result<Products, Geo
         rings,
         outliers,
         point_classes,
+        shore,
+        shore_interval,
     })
-}
-
-/// The observed sea surface: the median height of the points that no view marks as island but
-/// at least three views see (open water), in ENU metres at the origin (≈ ellipsoidal height).
-/// Falls back to the ellipsoid (0 m) when no point qualifies.
-pub fn sea_surface(m: &Measurement) -> HeightDatum {
-    let mut z: Vec<f32> = m
-        .aligned_cloud
-        .positions
-        .iter()
-        .zip(m.counts.votes.iter().zip(&m.counts.visible))
-        .filter(|(_, (votes, visible))| **votes == 0 && **visible >= 3)
-        .map(|(p, _)| p[2])
-        .filter(|z| z.is_finite())
-        .collect();
-    if z.is_empty() {
-        return HeightDatum {
-            offset_m: 0.0,
-            points: 0,
-        };
-    }
-    let mid = z.len() / 2;
-    let (_, median, _) = z.select_nth_unstable_by(mid, f32::total_cmp);
-    HeightDatum {
-        offset_m: f64::from(*median),
-        points: z.len(),
-    }
 }

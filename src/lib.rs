@@ -37,6 +37,7 @@ pub mod plan;
 pub mod raster;
 pub mod reconstruct;
 pub mod segment;
+pub mod shore;
 pub mod stage;
 pub mod synth;
 pub mod utm;

@@ -289,6 +289,9 @@ pub struct Measurement {
     pub interval: AreaInterval,
     /// What the drift correction did.
     pub drift: DriftReport,
+    /// The cameras the votes projected through ([`MeasureConfig::project_with`]), ENU metres,
+    /// intrinsics at the tracking's render size.
+    pub cameras: Vec<Camera>,
     /// Stage timings.
     pub timings: StageTimings,
 }
@@ -492,6 +495,17 @@ pub fn measure(
         &config.interval,
     );
     let area_s = t2.elapsed().as_secs_f64();
+    let cameras: Vec<Camera> = match config.project_with {
+        ProjectWith::Reconstruction => real_cameras
+            .iter()
+            .zip(&aligned_poses)
+            .map(|(c, p)| Camera {
+                intrinsics: c.intrinsics,
+                pose: *p,
+            })
+            .collect(),
+        ProjectWith::Tracking => real_cameras.clone(),
+    };
 
     Ok(Measurement {
         origin,
@@ -509,6 +523,7 @@ pub fn measure(
         consistency,
         interval,
         drift,
+        cameras,
         timings: StageTimings {
             align_s,
             vote_s,

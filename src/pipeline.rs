@@ -19,7 +19,7 @@ pub mod segment;
 pub use scene::{find_tracking, SceneError};
 
 use crate::align::{AlignError, Centres};
-use crate::georef::{georeference, GeorefConfig, GeorefError};
+use crate::georef::{georeference_with_views, GeorefConfig, GeorefError};
 use crate::io::masks::{self, MaskFiles};
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::pilong::{self, CLOUD_FILE, INTRINSICS_FILE, POSES_FILE};
@@ -30,6 +30,7 @@ use crate::io::report::{
 };
 use crate::io::{ges, InputError};
 use crate::measure::{measure, MeasureConfig, MeasureError, Measurement, TrackedCamera};
+use crate::shore::ShoreViews;
 use crate::stage::Stage;
 use std::path::{Component, Path, PathBuf};
 use std::time::Instant;
@@ -243,12 +244,22 @@ pub fn measure_scene(
         ),
         masks: input_info(&inputs.masks, &mask_paths),
     };
+    // The coastline is the headline's source, so it is traced even when no product is written.
+    let t = Instant::now();
+    observer.stage(Stage::Contour);
+    let default_georef = GeorefConfig::default();
+    let views = ShoreViews {
+        cameras: &m.cameras,
+        masks: &masks_source,
+    };
+    let p = georeference_with_views(
+        &m,
+        config.georef.as_ref().unwrap_or(&default_georef),
+        Some(&views),
+    )?;
     let mut products_s = None;
     let products = match &config.georef {
-        Some(georef) => {
-            let t = Instant::now();
-            observer.stage(Stage::Contour);
-            let p = georeference(&m, georef)?;
+        Some(_) => {
             observer.stage(Stage::Products);
             let meta = ProductsMeta {
                 island_name: name.unwrap_or("island").to_string(),
@@ -259,7 +270,7 @@ pub fn measure_scene(
             };
             let written = write_products(&mut output, &m, &p, &meta)?;
             products_s = Some(t.elapsed().as_secs_f64());
-            Some((p, meta, written))
+            Some((meta, written))
         }
         None => None,
     };
@@ -267,7 +278,8 @@ pub fn measure_scene(
         &m,
         ReportParts {
             vote: &config.measure.vote,
-            products: products.as_ref().map(|(p, _, _)| p),
+            outline: Some(&p),
+            products: products.is_some().then_some(&p),
             timings: RunTimings {
                 read_s,
                 products_s,
@@ -283,7 +295,7 @@ pub fn measure_scene(
         write_report(&mut report_json, &report)?;
         w.write_all(&report_json)
     })?;
-    if let Some((p, meta, mut written)) = products {
+    if let Some((meta, mut written)) = products {
         written.record(&p, "report.json", &report_json);
         write_stac(&mut output, &m, &p, &meta, &written)?;
     }

@@ -117,6 +117,8 @@ def scene_row(atoll, work, island, outline, cond, args, size, frames, log, run_a
         "true_area_m2": true_m2,
         "area_error": area / true_m2 - 1.0,
         "area_paper_error": report["area_paper_m2"] / true_m2 - 1.0,
+        "area_points_error": report["area_points_m2"] / true_m2 - 1.0
+        if "area_points_m2" in report else None,
         "interval_m2": [lo, hi],
         "interval_holds": lo <= true_m2 <= hi,
         "interval_half_width": 0.5 * (hi - lo) / area,
@@ -129,16 +131,20 @@ def scene_row(atoll, work, island, outline, cond, args, size, frames, log, run_a
 
 
 def markdown(rows):
-    head = ("| island | condition | area error | paper rule | 95 % interval holds (half-width) "
-            "| IoU | mean offset | Hausdorff | centroid |\n|---|---|---|---|---|---|---|---|---|")
+    head = ("| island | condition | area error | points estimate | paper rule "
+            "| 95 % interval holds (half-width) | IoU | mean offset | Hausdorff | centroid |\n"
+            "|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     for r in rows:
         if "error" in r:
             lines.append(f"| {r['island']} | {r['condition']} | failed: {r['error'][:80]} "
-                         "| | | | | | |")
+                         "| | | | | | | |")
             continue
+        pe = r.get("area_points_error")
+        points = "" if pe is None else f"{100 * pe:+.2f} %"
         lines.append(
             f"| {r['island']} | {r['condition']} | {100 * r['area_error']:+.2f} % "
+            f"| {points} "
             f"| {100 * r['area_paper_error']:+.1f} % "
             f"| {'yes' if r['interval_holds'] else 'no'} ({100 * r['interval_half_width']:.1f} %) "
             f"| {r['iou']:.3f} | {r['boundary_offset_mean_m']:.2f} m | {r['hausdorff_m']:.1f} m "

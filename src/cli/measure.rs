@@ -143,6 +143,10 @@ pub struct MeasureOptions {
     /// (1 traces on the density grid itself).
     #[arg(long, default_value_t = GeorefConfig::default().trace_refinement, value_name = "K")]
     pub trace_refinement: usize,
+    /// Keep the coastline traced from the island points as it is (by default the band along it
+    /// is decided again by the masks, seen from the sea side at sea level).
+    #[arg(long)]
+    pub no_shore_refinement: bool,
     /// Ruler of the headline coastline length, metres (default: the smallest ladder ruler of
     /// at least two grid cells).
     #[arg(long, value_name = "M")]
@@ -194,6 +198,9 @@ impl MeasureOptions {
             )));
         }
         cfg.trace_refinement = self.trace_refinement;
+        if self.no_shore_refinement {
+            cfg.shore = None;
+        }
         Ok(Some(cfg))
     }
 

@@ -299,7 +299,7 @@ pub fn write_stac(
     let props = [
         ("atoll:version", serde_json::json!(ATOLL_VERSION)),
         ("atoll:source_scene", serde_json::json!(meta.source_scene)),
-        ("atoll:area_m2", serde_json::json!(m.robust.area_m2)),
+        ("atoll:area_m2", serde_json::json!(p.headline_area_m2(m))),
         (
             "atoll:geodesic_area_m2",
             serde_json::json!(p.geodesic_area_m2),
@@ -480,9 +480,9 @@ pub fn write_products(
         island_name: name.to_string(),
         source_scene: meta.source_scene.clone(),
         atoll_version: ATOLL_VERSION.to_string(),
-        area_m2: m.robust.area_m2,
-        area_interval_m2: Some(m.interval.interval_m2),
-        area_interval_level: Some(m.interval.confidence),
+        area_m2: p.headline_area_m2(m),
+        area_interval_m2: Some(p.headline_interval_m2(m).0),
+        area_interval_level: Some(p.headline_interval_m2(m).1),
         paper_area_m2: Some(m.paper.area_m2),
         coastline_length_m: Some(coast.headline.length_m),
         coastline_ruler_m: Some(coast.headline.ruler_m),

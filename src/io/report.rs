@@ -175,6 +175,8 @@ pub struct CoastlineReport {
     pub smoothing_max_displacement_m: f64,
     /// Every hole and separate part the trace gave, and whether it stands.
     pub rings: Vec<crate::coastline::RingVerdict>,
+    /// What re-deciding the shore band by the masks did (`None`: not run).
+    pub shore: Option<crate::shore::ShoreReport>,
 }
 
 /// Geodesic figures of the WGS 84 polygons.
@@ -284,6 +286,7 @@ impl CoastlineReport {
     pub fn new(
         c: &crate::coastline::Coastline,
         rings: &[crate::coastline::RingVerdict],
+        shore: Option<&crate::shore::ShoreReport>,
     ) -> CoastlineReport {
         CoastlineReport {
             islands: c.islands.len(),
@@ -305,6 +308,7 @@ impl CoastlineReport {
             cell_size_m: c.cell_size_m,
             smoothing_max_displacement_m: c.smoothing.max_displacement_m,
             rings: rings.to_vec(),
+            shore: shore.cloned(),
         }
     }
 }
@@ -316,12 +320,22 @@ pub struct Report {
     pub atoll_version: &'static str,
     /// Island name, when known.
     pub name: Option<String>,
-    /// Headline: atoll's robust planar area, m².
+    /// Headline: atoll's planar area (local ENU), m²: the area of the coastline whose shore the
+    /// masks decided (`area_method` "shore"), else the island points' density estimate
+    /// (`area_points_m2`, `area_method` "points").
     pub area_m2: f64,
-    /// Interval of `area_m2` at `interval.confidence`: sampling, alignment scale and
-    /// segmentation together (`interval` says what each contributes), m².
+    /// Where `area_m2` comes from: "shore" or "points".
+    pub area_method: &'static str,
+    /// The island points' density-normalised estimate, m² (the headline before the shore
+    /// refinement; `interval` is its interval).
+    pub area_points_m2: f64,
+    /// Interval of `area_m2` at its confidence (`shore_interval` or `interval` says what each
+    /// source contributes), m².
     pub area_interval_m2: [f64; 2],
-    /// What the interval is made of.
+    /// The interval of the shore's area and its parts (frames, segmentation, sea level), when
+    /// `area_method` is "shore".
+    pub shore_interval: Option<crate::shore::ShoreInterval>,
+    /// The interval of `area_points_m2`: sampling, alignment scale and segmentation together.
     pub interval: crate::interval::AreaInterval,
     /// The paper's estimate exactly as published (votes ≥ 3, s = max(2·d_avg, 0.05 m)), m².
     pub area_paper_m2: f64,
@@ -375,7 +389,10 @@ pub struct RunTimings {
 pub struct ReportParts<'a> {
     /// The voting configuration of the headline points.
     pub vote: &'a VoteConfig,
-    /// The georeferenced products, when made.
+    /// The georeferenced coastline: the headline area when its shore was refined
+    /// ([`Products::shore_area_m2`]), and the `coastline` and `geodesic` sections.
+    pub outline: Option<&'a Products>,
+    /// The georeferenced products, when written (the `products` section).
     pub products: Option<&'a Products>,
     /// The caller's timings.
     pub timings: RunTimings,
@@ -392,6 +409,7 @@ impl Report {
     ) -> Report {
         let ReportParts {
             vote,
+            outline,
             products,
             timings,
         } = parts;
@@ -425,8 +443,16 @@ impl Report {
         Report {
             atoll_version: ATOLL_VERSION,
             name,
-            area_m2: m.robust.area_m2,
-            area_interval_m2: m.interval.interval_m2,
+            area_m2: outline.map_or(m.robust.area_m2, |p| p.headline_area_m2(m)),
+            area_method: if outline.and_then(Products::shore_area_m2).is_some() {
+                "shore"
+            } else {
+                "points"
+            },
+            area_points_m2: m.robust.area_m2,
+            area_interval_m2: outline
+                .map_or(m.interval.interval_m2, |p| p.headline_interval_m2(m).0),
+            shore_interval: outline.and_then(|p| p.shore_interval),
             interval: m.interval,
             drift: m.drift.clone(),
             area_paper_m2: m.paper.area_m2,
@@ -494,8 +520,9 @@ impl Report {
                 total: timings.total_s,
             },
             inputs,
-            coastline: products.map(|p| CoastlineReport::new(&p.coastline, &p.rings)),
-            geodesic: products.map(|p| GeodesicReport {
+            coastline: outline
+                .map(|p| CoastlineReport::new(&p.coastline, &p.rings, p.shore.as_ref())),
+            geodesic: outline.map(|p| GeodesicReport {
                 area_m2: p.geodesic_area_m2,
                 perimeter_m: p.geodesic_perimeter_m,
             }),
