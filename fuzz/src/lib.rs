@@ -126,7 +126,7 @@ pub fn esp(data: &[u8]) {
 /// Mask PNGs: a mask read has one flag per pixel, and round-trips through [`write_mask`]; the
 /// file reader agrees with the memory reader.
 pub fn mask(data: &[u8]) {
-    let from_reader = read_mask(data);
+    let from_reader = read_mask(std::io::Cursor::new(data));
     if let Ok(m) = &from_reader {
         assert_eq!(
             m.bits().len() as u64,
@@ -134,7 +134,10 @@ pub fn mask(data: &[u8]) {
         );
         let mut png = Vec::new();
         write_mask(&mut png, m).expect("writing a mask that was read");
-        assert_eq!(&read_mask(&png[..]).expect("reading back"), m);
+        assert_eq!(
+            &read_mask(std::io::Cursor::new(&png)).expect("reading back"),
+            m
+        );
     }
     let dir = scratch();
     let path = write_file(dir.path(), "frame_0000.png", data);

@@ -7,7 +7,7 @@
 
 use std::cmp::Ordering;
 use std::fs::File;
-use std::io::{BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -109,9 +109,9 @@ fn push_row(row: &[u8], width: usize, layout: (usize, usize, usize), bits: &mut 
 /// let mask = Mask::new(3, 2, vec![true, false, false, false, false, true]).unwrap();
 /// let mut png = Vec::new();
 /// write_mask(&mut png, &mask).unwrap();
-/// assert_eq!(read_mask(&png[..]).unwrap(), mask);
+/// assert_eq!(read_mask(std::io::Cursor::new(&png)).unwrap(), mask);
 /// ```
-pub fn read_mask<R: Read>(r: R) -> Result<Mask, MaskError> {
+pub fn read_mask<R: BufRead + Seek>(r: R) -> Result<Mask, MaskError> {
     let mut decoder = png::Decoder::new(r);
     decoder.set_transformations(Transformations::EXPAND);
     decoder.set_ignore_text_chunk(true);
@@ -143,7 +143,10 @@ pub fn read_mask<R: Read>(r: R) -> Result<Mask, MaskError> {
     let mut bits = Vec::with_capacity((w * h).min(INITIAL_RESERVE_PIXELS));
     if interlaced {
         // Adam7 rows arrive pass by pass: decode the whole frame (bounded by the pixel limit).
-        let mut buf = vec![0u8; reader.output_buffer_size()];
+        let size = reader
+            .output_buffer_size()
+            .ok_or(MaskError::TooLarge { width, height })?;
+        let mut buf = vec![0u8; size];
         let info = reader.next_frame(&mut buf)?;
         for row in buf.chunks_exact(info.line_size.max(1)).take(h) {
             push_row(row, w, layout, &mut bits);
@@ -208,8 +211,8 @@ pub fn write_mask<W: Write>(w: W, mask: &Mask) -> Result<(), MaskError> {
     let mut encoder = png::Encoder::new(w, width, height);
     encoder.set_color(ColorType::Grayscale);
     encoder.set_depth(BitDepth::One);
-    encoder.set_compression(png::Compression::Default);
-    encoder.set_filter(png::FilterType::NoFilter);
+    encoder.set_compression(png::Compression::Balanced);
+    encoder.set_filter(png::Filter::NoFilter);
     let mut writer = encoder.write_header()?;
     let row_bytes = (width as usize).div_ceil(8);
     let mut data = vec![0u8; row_bytes * height as usize];
@@ -384,6 +387,7 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+    use std::io::Cursor;
 
     fn random_mask(w: u32, h: u32, seed: u64) -> Mask {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -422,7 +426,7 @@ mod tests {
             write_mask(&mut a, &m).unwrap();
             write_mask(&mut b, &m).unwrap();
             assert_eq!(a, b);
-            assert_eq!(read_mask(&a[..]).unwrap(), m, "{w}x{h}");
+            assert_eq!(read_mask(Cursor::new(&a[..])).unwrap(), m, "{w}x{h}");
         }
         assert!(matches!(
             write_mask(Vec::new(), &Mask::empty(0, 5)),
@@ -441,13 +445,13 @@ mod tests {
             BitDepth::Sixteen,
             &[0, 0, 0, 1, 1, 0, 255, 255],
         );
-        assert_eq!(read_mask(&gray16[..]).unwrap().bits(), want);
+        assert_eq!(read_mask(Cursor::new(&gray16[..])).unwrap().bits(), want);
         // 1, 2 and 4 bit grey: 4 pixels packed in one byte or fewer.
         let g1 = encode(4, 1, ColorType::Grayscale, BitDepth::One, &[0b0111_0000]);
         let g2 = encode(4, 1, ColorType::Grayscale, BitDepth::Two, &[0b0001_1011]);
         let g4 = encode(4, 1, ColorType::Grayscale, BitDepth::Four, &[0x01, 0xf3]);
         for png in [g1, g2, g4] {
-            assert_eq!(read_mask(&png[..]).unwrap().bits(), want);
+            assert_eq!(read_mask(Cursor::new(&png[..])).unwrap().bits(), want);
         }
         // Grey + alpha: alpha alone does not make island.
         let ga = encode(
@@ -457,7 +461,7 @@ mod tests {
             BitDepth::Eight,
             &[0, 255, 1, 0, 9, 9, 255, 255],
         );
-        assert_eq!(read_mask(&ga[..]).unwrap().bits(), want);
+        assert_eq!(read_mask(Cursor::new(&ga[..])).unwrap().bits(), want);
         // RGB with only blue set; RGBA16 with only the low byte of green set.
         let rgb = encode(
             4,
@@ -466,14 +470,14 @@ mod tests {
             BitDepth::Eight,
             &[0, 0, 0, 0, 0, 1, 5, 0, 0, 1, 1, 1],
         );
-        assert_eq!(read_mask(&rgb[..]).unwrap().bits(), want);
+        assert_eq!(read_mask(Cursor::new(&rgb[..])).unwrap().bits(), want);
         let mut rgba16 = vec![0u8; 32];
         rgba16[6] = 255; // pixel 0: alpha only
         rgba16[8 + 3] = 1; // pixel 1: green low byte
         rgba16[16] = 128; // pixel 2: red high byte
         rgba16[24 + 5] = 7; // pixel 3: blue low byte
         let png = encode(4, 1, ColorType::Rgba, BitDepth::Sixteen, &rgba16);
-        assert_eq!(read_mask(&png[..]).unwrap().bits(), want);
+        assert_eq!(read_mask(Cursor::new(&png[..])).unwrap().bits(), want);
         // Palette: entry 0 black, 1 white, 2 dark blue; 2-bit indices; a tRNS chunk too.
         let palette = encode_with(
             4,
@@ -486,7 +490,7 @@ mod tests {
                 e.set_trns(vec![0, 255, 255]);
             },
         );
-        assert_eq!(read_mask(&palette[..]).unwrap().bits(), want);
+        assert_eq!(read_mask(Cursor::new(&palette[..])).unwrap().bits(), want);
     }
 
     #[test]
@@ -497,11 +501,11 @@ mod tests {
         let mut flipped = good.clone();
         let n = flipped.len();
         flipped[n / 2] ^= 0x55;
-        assert!(read_mask(&flipped[..]).is_err());
-        assert!(read_mask(&good[..n - 20]).is_err());
-        assert!(read_mask(&good[..30]).is_err());
-        assert!(read_mask(&b"GIF89a not a png"[..]).is_err());
-        assert!(read_mask(&[][..]).is_err());
+        assert!(read_mask(Cursor::new(&flipped[..])).is_err());
+        assert!(read_mask(Cursor::new(&good[..n - 20])).is_err());
+        assert!(read_mask(Cursor::new(&good[..30])).is_err());
+        assert!(read_mask(Cursor::new(&b"GIF89a not a png"[..])).is_err());
+        assert!(read_mask(Cursor::new(&[][..])).is_err());
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..500 {
             let mut bytes = good.clone();
@@ -510,7 +514,7 @@ mod tests {
                 bytes[i] = rng.gen();
             }
             bytes.truncate(rng.gen_range(8..=bytes.len()));
-            let _ = read_mask(&bytes[..]);
+            let _ = read_mask(Cursor::new(&bytes[..]));
         }
     }
 
@@ -522,13 +526,13 @@ mod tests {
         png[20..24].copy_from_slice(&10_000u32.to_be_bytes());
         let crc = crc32(&png[12..29]);
         png[29..33].copy_from_slice(&crc.to_be_bytes());
-        assert!(read_mask(&png[..]).is_err());
+        assert!(read_mask(Cursor::new(&png[..])).is_err());
         png[16..20].copy_from_slice(&100_000u32.to_be_bytes());
         png[20..24].copy_from_slice(&100_000u32.to_be_bytes());
         let crc = crc32(&png[12..29]);
         png[29..33].copy_from_slice(&crc.to_be_bytes());
         assert!(matches!(
-            read_mask(&png[..]),
+            read_mask(Cursor::new(&png[..])),
             Err(MaskError::TooLarge { .. })
         ));
     }

@@ -86,6 +86,9 @@ fn encode_png(w: u32, h: u32, color: png::ColorType, data: &[u8]) -> Result<Vec<
         let mut enc = png::Encoder::new(&mut out, w, h);
         enc.set_color(color);
         enc.set_depth(png::BitDepth::Eight);
+        // png 0.17's defaults (fdeflate, the Sub filter): the same bytes as before png 0.18.
+        enc.set_compression(png::Compression::Fast);
+        enc.set_filter(png::Filter::Sub);
         let mut writer = enc.write_header()?;
         writer.write_image_data(data)?;
     }
@@ -185,7 +188,7 @@ mod tests {
         let bytes = heightmap_png(&r).unwrap();
         let dec = png::Decoder::new(std::io::Cursor::new(bytes));
         let mut reader = dec.read_info().unwrap();
-        let mut buf = vec![0; reader.output_buffer_size()];
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
         assert_eq!((info.width, info.height), (3, 2));
         assert_eq!(info.color_type, png::ColorType::GrayscaleAlpha);
@@ -220,7 +223,7 @@ mod tests {
         let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
             .read_info()
             .unwrap();
-        let mut buf = vec![0; reader.output_buffer_size()];
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
         assert_eq!(info.color_type, png::ColorType::Rgba);
         // North row first: [7, 8, 9] transparent, [10, 11, 12] opaque; then the south row.

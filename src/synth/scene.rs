@@ -453,6 +453,9 @@ fn write_rgb_png<W: Write>(w: W, width: u32, height: u32, rgb: &[[u8; 3]]) -> st
     let mut enc = png::Encoder::new(w, width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
+    // png 0.17's defaults (fdeflate, the Sub filter): scenes stay byte-identical.
+    enc.set_compression(png::Compression::Fast);
+    enc.set_filter(png::Filter::Sub);
     let mut writer = enc.write_header().map_err(std::io::Error::other)?;
     writer
         .write_image_data(rgb.as_flattened())
