@@ -1,8 +1,20 @@
-//! OGC validity of a polygon set, checked here rather than with geo's `Validation` trait (geo
-//! 0.30; atoll is on 0.29): that trait follows OGC in letting rings touch at a point, while the
-//! smoother's fallback ([`problem_rings`]) needs every ring that touches or crosses another,
-//! named by polygon and ring, and the tracer's check refuses touching rings outright. Moving to
-//! it would change which rings are re-smoothed, hence the coastline's figures.
+//! OGC validity of a polygon set, with this crate's winding convention.
+//!
+//! # Why not geo's `Validation`
+//!
+//! Issue 12 asked to use geo's `Validation` trait (geo 0.30 and later) and keep only the
+//! winding check here. It is not adopted, for three reasons:
+//!
+//! 1. **Another rule.** `Validation` follows OGC in letting two rings touch at a point. The
+//!    tracer's check ([`check_valid`]) refuses touching rings outright.
+//! 2. **Other figures.** The smoother's fallback ([`problem_rings`]) re-smooths every ring that
+//!    touches *or* crosses another. Under `Validation`'s rule the rings that only touch at a
+//!    point would drop out of that set, which changes the coastline's figures in `report.json`.
+//! 3. **Another geo.** atoll is on geo 0.29; `Validation` needs 0.30, an upgrade that touches
+//!    every module using geo and is no reason in itself to change the figures.
+//!
+//! Reconsider when geo is upgraded for its own sake: `Validation` could then replace the
+//! degenerate-ring and hole-placement checks while the crossing and winding checks stay.
 //!
 //! A set is valid when every ring is closed, finite and has no repeated consecutive point; no
 //! two segments of any rings meet except consecutive segments of one ring at their shared vertex
