@@ -36,6 +36,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod raster;
 pub mod reconstruct;
+pub mod remedy;
 pub mod segment;
 pub mod stage;
 pub mod synth;
