@@ -19,6 +19,7 @@
 //! coastline is nearest.
 
 pub mod coast;
+pub mod describe;
 mod features;
 mod fold;
 mod table;
@@ -83,6 +84,28 @@ impl Place {
             Some(a) if diagonal_m < 1.0 && a > 0.0 => 2.0 * (a / std::f64::consts::PI).sqrt(),
             _ => diagonal_m,
         }
+    }
+
+    /// Centre of the bounding box (across the antimeridian too), or the place's point when the
+    /// box is degenerate or wider than half the globe: (latitude, longitude), degrees.
+    ///
+    /// ```
+    /// use atoll::gazetteer::Gazetteer;
+    /// let g = Gazetteer::embedded();
+    /// let liberty = g.locate("Liberty Island").unwrap();
+    /// let (lat, lon) = liberty.centre_deg();
+    /// let [west, south, east, north] = liberty.bbox_deg;
+    /// assert!(lat > south && lat < north && lon > west && lon < east);
+    /// ```
+    pub fn centre_deg(&self) -> (f64, f64) {
+        let [west, south, east, north] = self.bbox_deg;
+        let width = (east - west).rem_euclid(360.0);
+        if !(width > 0.0 && north > south) || width > 180.0 {
+            return (self.latitude_deg, self.longitude_deg);
+        }
+        let lon = west + width / 2.0;
+        let lon = if lon > 180.0 { lon - 360.0 } else { lon };
+        ((south + north) / 2.0, lon)
     }
 
     /// Every name of the place: the official one first, then the alternates.

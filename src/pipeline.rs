@@ -11,17 +11,20 @@
 //! reader and writer is in [`crate::io`]. Progress reaches the caller through [`RunObserver`].
 
 pub mod atlas;
+pub mod bench;
+pub mod compare;
 pub mod inspect;
 pub mod reconstruct;
 mod scene;
 pub mod segment;
+pub mod synth;
 
-pub use scene::{find_tracking, SceneError};
+pub use scene::{find_tracking, input_source, InputSource, SceneError, SceneInput};
 
 use crate::align::{AlignError, Centres};
 use crate::georef::{georeference, GeorefConfig, GeorefError};
 use crate::io::masks::{self, MaskFiles};
-use crate::io::output::{OutputError, StagedOutput};
+use crate::io::output::{OutputError, ReplacePolicy, StagedOutput};
 use crate::io::pilong::{self, CLOUD_FILE, INTRINSICS_FILE, POSES_FILE};
 use crate::io::products::{write_products, write_stac, ProductsMeta, WriteProductsError};
 use crate::io::report::{
@@ -88,6 +91,8 @@ pub struct RunConfig {
     pub measure: MeasureConfig,
     /// Georeferencing and GIS products; `None` writes `report.json` alone.
     pub georef: Option<GeorefConfig>,
+    /// Which output folder the run may replace (by default only one atoll wrote).
+    pub replace: ReplacePolicy,
 }
 
 /// What a run tells its caller while it works. Every method has an empty default.
@@ -191,7 +196,8 @@ pub fn measure_scene(
 ) -> Result<Report, RunError> {
     observer.stage(Stage::Read);
     let start = Instant::now();
-    let mut output = StagedOutput::create(out).map_err(RunError::CreateOutput)?;
+    let mut output =
+        StagedOutput::create_with(out, config.replace).map_err(RunError::CreateOutput)?;
     let tracking = ges::read_tracking_file(&inputs.tracking)?;
     let reconstruction = pilong::read_reconstruction_dir(&inputs.reconstruction)?;
     let masks_source = MaskFiles::from_dir(&inputs.masks)?;

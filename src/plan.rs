@@ -149,6 +149,36 @@ impl OrbitPlan {
     pub fn duration_s(&self) -> f64 {
         self.frames.len() as f64 / self.frame_rate
     }
+
+    /// The plan in three lines of text: frames and view; radius, altitude and tilt (metres,
+    /// degrees); centre (WGS 84 degrees), island size and framing.
+    pub fn summary(&self) -> Vec<String> {
+        vec![
+            format!(
+                "orbit: {} frames at {} fps ({:.1} s), {}x{} px, vertical fov {}°",
+                self.frames.len(),
+                self.frame_rate,
+                self.duration_s(),
+                self.width,
+                self.height,
+                self.fov_deg
+            ),
+            format!(
+                "       radius {:.1} m, altitude {:.1} m, {:.1} m from the centre at {:.1}° off \
+                 nadir",
+                self.radius_m, self.altitude_m, self.distance_m, self.view_tilt_deg
+            ),
+            format!(
+                "       centre {:.6}, {:.6}; island {:.0} m across, edge at {:.0}% of the \
+                 half-frame, covering at least {:.1}% of each frame",
+                self.target.latitude_deg,
+                self.target.longitude_deg,
+                self.site.extent_m,
+                self.worst_extent * 100.0,
+                self.min_coverage * 100.0
+            ),
+        ]
+    }
 }
 
 /// Why no orbit could be planned.

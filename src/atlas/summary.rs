@@ -66,6 +66,29 @@ pub struct IslandRow {
 }
 
 impl IslandRow {
+    /// How the island ended, in a few words: its area and time when done, else its status and
+    /// message.
+    ///
+    /// ```
+    /// use atoll::atlas::{IslandRow, Status};
+    /// let row = IslandRow::bare("A", "a", Status::Failed, Some("no masks".into()));
+    /// assert_eq!(row.outcome(), "failed no masks");
+    /// ```
+    pub fn outcome(&self) -> String {
+        match self.status {
+            Status::Done => format!(
+                "area {:.0} m², {:.1} s",
+                self.area_m2.unwrap_or(f64::NAN),
+                self.duration_s.unwrap_or(0.0)
+            ),
+            s => format!(
+                "{} {}",
+                s.as_str(),
+                self.message.as_deref().unwrap_or_default()
+            ),
+        }
+    }
+
     /// A row with no figures.
     pub fn bare(name: &str, slug: &str, status: Status, message: Option<String>) -> IslandRow {
         IslandRow {

@@ -82,7 +82,7 @@ impl AtlasObserver for Progress<'_> {
         self.ui.say(&format!(
             "[{done}/{selected}] {}: {}{}",
             entry.name,
-            describe(row),
+            row.outcome(),
             if skipped {
                 " (already done, skipped)"
             } else {
@@ -102,13 +102,15 @@ impl CompareReference for Compare {
         reference: &Path,
         out_dir: &Path,
     ) -> Result<(f64, f64), Box<dyn std::error::Error + Send + Sync>> {
-        let (c, _) = super::compare::compare_to(
+        let (c, _) = atoll::pipeline::compare::compare_to(
             coastline,
             reference,
             &atoll::io::reference::ReferenceOptions::default(),
             &atoll::compare::CompareConfig::default(),
             out_dir,
-        )?;
+            atoll::io::output::ReplacePolicy::default(),
+        )
+        .map_err(|e| super::compare::with_flags(e, false))?;
         Ok((c.iou, c.area_relative_error))
     }
 }
@@ -148,20 +150,12 @@ pub fn run(args: AtlasArgs, ui: &Ui) -> Result<()> {
 
 /// Says how it went; an error (exit 1) when any island failed.
 fn finish(dir: &Path, record: &AtlasRecord, ui: &Ui) -> Result<()> {
-    let failed: Vec<&str> = record
-        .islands
-        .iter()
-        .filter(|r| r.row.status == Status::Failed)
-        .map(|r| r.row.name.as_str())
-        .collect();
     ui.say(&format!(
-        "atlas: {} done, {} failed, {} planned only, {} missing; see {}",
-        record.count(Status::Done),
-        failed.len(),
-        record.count(Status::Planned),
-        record.count(Status::Missing),
+        "atlas: {}; see {}",
+        record.tally(),
         dir.join("index.html").display()
     ));
+    let failed = record.failed();
     if !failed.is_empty() {
         bail!(
             "{} of {} islands failed ({}); the others are complete; see {} and islands/<slug>/FAILED.txt",
@@ -172,21 +166,6 @@ fn finish(dir: &Path, record: &AtlasRecord, ui: &Ui) -> Result<()> {
         );
     }
     Ok(())
-}
-
-fn describe(row: &IslandRow) -> String {
-    match row.status {
-        Status::Done => format!(
-            "area {:.0} m², {:.1} s",
-            row.area_m2.unwrap_or(f64::NAN),
-            row.duration_s.unwrap_or(0.0)
-        ),
-        s => format!(
-            "{} {}",
-            s.as_str(),
-            row.message.as_deref().unwrap_or_default()
-        ),
-    }
 }
 
 /// Runs `atoll atlas merge`.

@@ -1,7 +1,6 @@
 //! `atoll measure`: tracking JSON + Pi-Long folder + masks folder → report.json and products.
 //! Argument glue over [`atoll::pipeline::measure_scene`].
 
-use super::stages::StageClock;
 use super::ui::Ui;
 use super::UsageError;
 use anyhow::Result;
@@ -11,10 +10,10 @@ use atoll::consistency::ConsistencyConfig;
 use atoll::drift::DriftConfig;
 use atoll::geodesy::Geodetic;
 use atoll::georef::GeorefConfig;
+use atoll::io::output::ReplacePolicy;
 use atoll::io::report::Report;
 use atoll::measure::{MeasureConfig, ProjectWith};
 use atoll::pipeline::{measure_scene, RunConfig, RunObserver, ScenePaths};
-use atoll::stage::Stage;
 use atoll::vote::{VoteConfig, VoteRule, ZBufferCell};
 use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
@@ -202,6 +201,7 @@ impl MeasureOptions {
         Ok(RunConfig {
             measure: self.to_config()?,
             georef: self.to_georef_config()?,
+            replace: ReplacePolicy::default(),
         })
     }
 
@@ -326,47 +326,41 @@ fn default_rule() -> (f64, u16) {
 /// Runs `atoll measure`.
 pub fn run(args: MeasureArgs, ui: &Ui) -> Result<()> {
     let paths = [&args.tracking, &args.reconstruction, &args.masks].map(PathBuf::as_path);
-    super::check_out(&args.out, args.force, &paths)?;
-    let config = args.options.to_run_config()?;
+    let replace = super::check_out(&args.out, args.force, &paths)?;
+    let config = RunConfig {
+        replace,
+        ..args.options.to_run_config()?
+    };
     let inputs = ScenePaths {
         tracking: args.tracking,
         reconstruction: args.reconstruction,
         masks: args.masks,
     };
-    measure_to(&inputs, &args.out, None, &config, ui, None).map(|_| ())
+    measure_to(&inputs, &args.out, None, &config, ui).map(|_| ())
 }
 
-/// Progress of a run on the terminal (a bar while voting) and, for `atoll bench`, its stage
-/// clock.
-struct Progress<'a> {
+/// Progress of a run on the terminal: a bar while voting.
+struct Progress {
     bar: ProgressBar,
-    clock: Option<&'a StageClock>,
 }
 
-impl RunObserver for Progress<'_> {
-    fn stage(&self, stage: Stage) {
-        if let Some(c) = self.clock {
-            c.start(stage.name());
-        }
-    }
+impl RunObserver for Progress {
     fn frames_voted(&self, done: u64, total: u64) {
         self.bar.set_length(total);
         self.bar.set_position(done);
     }
 }
 
-/// Measures one scene into `out` and prints its summary line; the stages are timed on `clock`.
+/// Measures one scene into `out` and prints its summary line.
 pub fn measure_to(
     inputs: &ScenePaths,
     out: &Path,
     name: Option<&str>,
     config: &RunConfig,
     ui: &Ui,
-    clock: Option<&StageClock>,
 ) -> Result<Report> {
     let progress = Progress {
         bar: ui.progress(0, "voting"),
-        clock,
     };
     let report = measure_scene(inputs, out, name, config, &progress)?;
     progress.bar.finish_and_clear();

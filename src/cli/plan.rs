@@ -5,10 +5,10 @@ use super::ui::Ui;
 use super::UsageError;
 use anyhow::Context;
 use atoll::gazetteer::coast::CoastConfig;
-use atoll::gazetteer::{Gazetteer, Place};
+use atoll::gazetteer::Gazetteer;
 use atoll::io::esp::{write_esp, EspProject};
 use atoll::io::output::write_file_atomic;
-use atoll::plan::{plan_orbit, preview::path_geojson, OrbitPlan, PlanConfig, Site};
+use atoll::plan::{plan_orbit, preview::path_geojson, PlanConfig, Site};
 use std::path::{Path, PathBuf};
 
 /// Island size assumed with --lat/--lon when --extent is not given and no island polygon is
@@ -72,19 +72,6 @@ pub fn path_file(esp: &Path) -> PathBuf {
     esp.with_extension("path.geojson")
 }
 
-/// Centre of a place's bounding box (across the antimeridian too), or its point when the box is
-/// degenerate: the orbit is centred on the island's extent, not on a label point near one shore.
-fn place_centre(p: &Place) -> (f64, f64) {
-    let [west, south, east, north] = p.bbox_deg;
-    let width = (east - west).rem_euclid(360.0);
-    if !(width > 0.0 && north > south) || width > 180.0 {
-        return (p.latitude_deg, p.longitude_deg);
-    }
-    let lon = west + width / 2.0;
-    let lon = if lon > 180.0 { lon - 360.0 } else { lon };
-    ((south + north) / 2.0, lon)
-}
-
 fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
     match (&args.name, args.lat, args.lon) {
         (Some(name), _, _) => {
@@ -93,7 +80,7 @@ fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
                 None => Gazetteer::embedded(),
             };
             let place = g.locate(name)?;
-            let (latitude_deg, longitude_deg) = place_centre(place);
+            let (latitude_deg, longitude_deg) = place.centre_deg();
             let extent_m = match args.extent {
                 Some(e) => e,
                 None if place.extent_m() > 0.0 => place.extent_m(),
@@ -122,33 +109,6 @@ fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
     }
 }
 
-fn summary(plan: &OrbitPlan) -> Vec<String> {
-    vec![
-        format!(
-            "orbit: {} frames at {} fps ({:.1} s), {}x{} px, vertical fov {}°",
-            plan.frames.len(),
-            plan.frame_rate,
-            plan.duration_s(),
-            plan.width,
-            plan.height,
-            plan.fov_deg
-        ),
-        format!(
-            "       radius {:.1} m, altitude {:.1} m, {:.1} m from the centre at {:.1}° off nadir",
-            plan.radius_m, plan.altitude_m, plan.distance_m, plan.view_tilt_deg
-        ),
-        format!(
-            "       centre {:.6}, {:.6}; island {:.0} m across, edge at {:.0}% of the half-frame, \
-             covering at least {:.1}% of each frame",
-            plan.target.latitude_deg,
-            plan.target.longitude_deg,
-            plan.site.extent_m,
-            plan.worst_extent * 100.0,
-            plan.min_coverage * 100.0
-        ),
-    ]
-}
-
 /// The site for `--lat/--lon`: with `--extent`, the point itself; otherwise the GSHHG land
 /// polygon holding the point, or with the nearest coast, gives the orbit's centre and the
 /// island's size (a point on
@@ -174,13 +134,13 @@ fn point_site(args: &PlanArgs, ui: &Ui, lat: f64, lon: f64) -> anyhow::Result<Si
         None => Gazetteer::embedded(),
     };
     let config = CoastConfig::default();
-    match super::locate::point_place(&g, lat, lon, &config) {
+    match super::locate::point_place_flagged(&g, lat, lon, &config) {
         Ok((place, hit, named)) if place.extent_m() < MAX_ORBIT_EXTENT_M => {
             ui.say(&format!(
                 "island: {}",
-                super::locate::hit_text(&hit, named.as_ref())
+                atoll::gazetteer::describe::hit_text(&hit, named.as_ref())
             ));
-            let (latitude_deg, longitude_deg) = place_centre(&place);
+            let (latitude_deg, longitude_deg) = place.centre_deg();
             Ok(Site {
                 name: named.map_or_else(|| at_point(0.0).name, |n| n.name),
                 latitude_deg,
@@ -257,7 +217,7 @@ pub fn run(args: PlanArgs, ui: &Ui) -> anyhow::Result<()> {
     write_file_atomic(&args.out, |w| w.write_all(&esp_bytes))?;
     let text = serde_json::to_string_pretty(&path_geojson(&plan))? + "\n";
     write_file_atomic(&geojson_path, |w| w.write_all(text.as_bytes()))?;
-    for line in summary(&plan) {
+    for line in plan.summary() {
         ui.say(&line);
     }
     for w in &plan.warnings {

@@ -11,9 +11,9 @@ use super::reconstruct::{reconstruct_to, DeviceArg, ReconstructOptions};
 use super::segment::{segment_to, SegmentOptions};
 use super::ui::Ui;
 use anyhow::{bail, Context, Result};
-use atoll::io::frames::FRAME_EXTENSIONS;
-use atoll::io::pilong::POSES_FILE;
-use atoll::pipeline::{find_tracking, SceneError, ScenePaths};
+use atoll::pipeline::{
+    find_tracking, input_source, InputSource, SceneError, SceneInput, ScenePaths,
+};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `atoll run`.
@@ -51,13 +51,13 @@ pub struct RunArgs {
 
 /// Runs `atoll run`.
 pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
-    let config = args.options.to_run_config()?;
+    let mut config = args.options.to_run_config()?;
     if !args.scene.is_dir() {
         return Err(SceneError::NotAScene(args.scene.clone()).into());
     }
     let footage = args.scene.join("footage");
     let inputs = ["footage", "reconstruction", "masks"].map(|d| args.scene.join(d));
-    super::check_out(
+    config.replace = super::check_out(
         &args.out,
         args.force,
         &inputs.each_ref().map(PathBuf::as_path),
@@ -69,10 +69,8 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
         .map(|n| n.to_string_lossy().into_owned());
     let reconstruction = stage_input(
         &args,
-        "reconstruction",
-        args.scene.join("reconstruction").join(POSES_FILE).is_file(),
+        SceneInput::Reconstruction,
         args.reconstruct_model.as_deref(),
-        "reconstruct.onnx",
         |frames, model, out| {
             let options = ReconstructOptions {
                 width: args.model_width,
@@ -85,10 +83,8 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
     )?;
     let masks = stage_input(
         &args,
-        "masks",
-        has_files(&args.scene.join("masks"), &["png"]),
+        SceneInput::Masks,
         args.segment_model.as_deref(),
-        "segment.onnx",
         |frames, model, out| {
             let options = SegmentOptions {
                 device: args.device,
@@ -102,32 +98,23 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
         reconstruction,
         masks,
     };
-    measure_to(&inputs, &args.out, name.as_deref(), &config, ui, None)
+    measure_to(&inputs, &args.out, name.as_deref(), &config, ui)
         .map(|_| ())
         .with_context(|| format!("running scene {}", args.scene.display()))
 }
 
-/// The scene's folder `what` when it is there, else the same made by `make` from the scene's
-/// frames and model into `OUT/what`.
+/// The scene's input when it is there, else the same made by `make` from the scene's frames
+/// and model into `OUT/NAME`.
 fn stage_input(
     args: &RunArgs,
-    what: &str,
-    present: bool,
+    input: SceneInput,
     model: Option<&Path>,
-    default_model: &str,
     make: impl FnOnce(&Path, &Path, &Path) -> Result<()>,
 ) -> Result<PathBuf> {
-    let in_scene = args.scene.join(what);
-    if present {
-        return Ok(in_scene);
-    }
-    let model = model
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| args.scene.join("models").join(default_model));
-    let frames = scene_frames(&args.scene);
-    match frames {
-        Some(frames) if model.is_file() => {
-            let out = args.out.join(what);
+    match input_source(&args.scene, input, model, &args.out) {
+        Ok(InputSource::InScene(dir)) => Ok(dir),
+        Ok(InputSource::Make { frames, model, out }) => {
+            let what = input.folder();
             log::info!(
                 "{} has no {what}/: making it from {} with {}",
                 args.scene.display(),
@@ -138,38 +125,16 @@ fn stage_input(
                 .with_context(|| format!("making {what} for scene {}", args.scene.display()))?;
             Ok(out)
         }
-        Some(_) => bail!(
-            "{}: no {what}/ and no model {} to make it from the frames; give \
-             --{}-model MODEL.onnx or add {what}/",
-            args.scene.display(),
-            model.display(),
-            if what == "masks" {
-                "segment"
-            } else {
-                "reconstruct"
-            }
-        ),
-        // Without frames there is nothing to infer from: the measurement names what is missing.
-        None => Ok(in_scene),
+        Err(e @ SceneError::NoModel { .. }) => {
+            let flag = match input {
+                SceneInput::Masks => "segment",
+                SceneInput::Reconstruction => "reconstruct",
+            };
+            bail!(
+                "{e}; give --{flag}-model MODEL.onnx or add {}/",
+                input.folder()
+            )
+        }
+        Err(e) => Err(e.into()),
     }
-}
-
-/// `footage/frames/`, else `footage/` itself, when it holds images.
-fn scene_frames(scene: &Path) -> Option<PathBuf> {
-    let footage = scene.join("footage");
-    [footage.join("frames"), footage]
-        .into_iter()
-        .find(|d| has_files(d, &FRAME_EXTENSIONS))
-}
-
-fn has_files(dir: &Path, extensions: &[&str]) -> bool {
-    std::fs::read_dir(dir).is_ok_and(|entries| {
-        entries.flatten().any(|e| {
-            let p = e.path();
-            p.is_file()
-                && p.extension()
-                    .and_then(|x| x.to_str())
-                    .is_some_and(|x| extensions.iter().any(|e| x.eq_ignore_ascii_case(e)))
-        })
-    })
 }

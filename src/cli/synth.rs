@@ -1,12 +1,10 @@
 //! `atoll synth OUTLINE --out DIR`: a synthetic island scene in the real input formats.
+//! Argument glue over [`atoll::pipeline::synth`].
 
 use super::ui::Ui;
-use anyhow::Context;
-use atoll::io::outline::read_outline_file;
-use atoll::io::output::StagedFolder;
+use atoll::pipeline::synth::{make_scene, SynthRunError};
 use atoll::synth::{
-    write_scene, OrbitConfig, OrbitMode, ReconstructionConfig, Stage, SynthConfig, SynthProfile,
-    WorldConfig,
+    OrbitConfig, OrbitMode, ReconstructionConfig, Stage, SynthConfig, SynthProfile, WorldConfig,
 };
 use std::path::PathBuf;
 
@@ -210,20 +208,6 @@ fn command_line() -> String {
 /// Runs `atoll synth`.
 pub fn run(args: SynthArgs, ui: &Ui) -> anyhow::Result<()> {
     let cfg = args.config();
-    cfg.validate()?;
-    let outline = read_outline_file(&args.outline)?;
-    if args.out.exists() {
-        let busy = std::fs::read_dir(&args.out)
-            .with_context(|| format!("cannot read the output folder {}", args.out.display()))?
-            .next()
-            .is_some();
-        if busy && !args.force {
-            anyhow::bail!(
-                "the output folder {} is not empty; choose another or pass --force to overwrite",
-                args.out.display()
-            );
-        }
-    }
     let n = cfg.orbit.frames as u64;
     let points = ui.progress(n, "pointmaps");
     let masks = ui.progress(n, if cfg.render_rgb { "masks+rgb" } else { "masks" });
@@ -232,23 +216,19 @@ pub fn run(args: SynthArgs, ui: &Ui) -> anyhow::Result<()> {
         Stage::Reconstruction => points.set_position(done as u64),
         Stage::Masks => masks.set_position(done as u64),
     };
-    // Built beside the output folder and renamed into place: a failure or a crash leaves no
-    // half-written scene (and, with --force, the previous one).
-    let staged = StagedFolder::create(&args.out)?;
-    let truth = write_scene(
-        &outline,
+    let line = command_line();
+    let truth = make_scene(
+        &args.outline,
         &cfg,
-        staged.path(),
-        Some(&command_line()),
+        &args.out,
+        args.force,
+        Some(&line),
         &progress,
     )
-    .with_context(|| {
-        format!(
-            "cannot make a scene from the outline {}",
-            args.outline.display()
-        )
+    .map_err(|e| match e {
+        SynthRunError::NotEmpty(_) => anyhow::anyhow!("{e} or pass --force to overwrite"),
+        e => e.into(),
     })?;
-    staged.commit()?;
     points.finish_and_clear();
     masks.finish_and_clear();
     ui.say(&format!(

@@ -12,8 +12,8 @@
 //! Every writer first takes the folder's [`OutputLock`] (a `flock`ed file beside it): a second
 //! writer is refused, and the partial folders a killed writer left are removed by the next
 //! holder of the lock (never while their writer still runs, whatever its process id). A folder
-//! holding files atoll did not write is refused unless the user allowed replacing it
-//! ([`permit_replacing`], [`check_output_folder`]). On SIGINT and SIGTERM the partial folders
+//! holding files atoll did not write is refused unless the caller's [`ReplacePolicy`] allows
+//! replacing it ([`check_output_folder`], [`StagedOutput::create_with`]). On SIGINT and SIGTERM the partial folders
 //! are removed ([`install_signal_cleanup`]). A single file is written atomically by
 //! [`write_file_atomic`]; a whole folder tree by [`StagedFolder`].
 
@@ -22,8 +22,8 @@ mod policy;
 mod registry;
 
 pub use lock::{remove_stale_locks, OutputLock, INSIDE_LOCK, LOCK_PREFIX};
-pub use policy::{check_output_folder, check_replaceable};
-pub use registry::{install_signal_cleanup, permit_replacing};
+pub use policy::{check_output_folder, check_replaceable, ReplacePolicy};
+pub use registry::install_signal_cleanup;
 
 use std::fs;
 use std::io::{self, BufWriter, Write};
@@ -133,6 +133,8 @@ pub struct StagedOutput {
     staging: PathBuf,
     files: Vec<String>,
     mode: Mode,
+    /// Which folders may have their files replaced.
+    policy: ReplacePolicy,
     committed: bool,
 }
 
@@ -152,12 +154,18 @@ impl StagedOutput {
     /// earlier, killed writers are removed. Folders that this process committed inside `dir`
     /// before (a run's `reconstruction/` made from its frames) are carried into the new set.
     pub fn create(dir: &Path) -> Result<StagedOutput, OutputError> {
-        let folder = StagedFolder::create_checked(dir, true)?;
+        StagedOutput::create_with(dir, ReplacePolicy::default())
+    }
+
+    /// As [`StagedOutput::create`], replacing the folders that `policy` allows.
+    pub fn create_with(dir: &Path, policy: ReplacePolicy) -> Result<StagedOutput, OutputError> {
+        let folder = StagedFolder::create_checked(dir, Some(policy))?;
         Ok(StagedOutput {
             dir: dir.to_path_buf(),
             staging: folder.path().to_path_buf(),
             files: Vec::new(),
             mode: Mode::Replace(folder),
+            policy,
             committed: false,
         })
     }
@@ -167,17 +175,26 @@ impl StagedOutput {
     /// folder's inner lock ([`OutputLock::acquire_inside`]). The commit refuses to replace an
     /// existing file of the same name in a folder atoll did not write ([`check_replaceable`]).
     pub fn update(dir: &Path) -> Result<StagedOutput, OutputError> {
+        StagedOutput::update_with(dir, ReplacePolicy::default())
+    }
+
+    /// As [`StagedOutput::update`], replacing files in the folders that `policy` allows.
+    pub fn update_with(dir: &Path, policy: ReplacePolicy) -> Result<StagedOutput, OutputError> {
         let lock = OutputLock::acquire_inside(dir)?;
-        StagedOutput::update_inner(dir, Some(lock))
+        StagedOutput::update_inner(dir, Some(lock), policy)
     }
 
     /// As [`StagedOutput::update`], under a lock of `dir` the caller already holds (an atlas
     /// folder, locked for the whole run).
     pub fn update_locked(lock: &OutputLock) -> Result<StagedOutput, OutputError> {
-        StagedOutput::update_inner(lock.target(), None)
+        StagedOutput::update_inner(lock.target(), None, ReplacePolicy::default())
     }
 
-    fn update_inner(dir: &Path, lock: Option<OutputLock>) -> Result<StagedOutput, OutputError> {
+    fn update_inner(
+        dir: &Path,
+        lock: Option<OutputLock>,
+        policy: ReplacePolicy,
+    ) -> Result<StagedOutput, OutputError> {
         fs::create_dir_all(dir).map_err(|e| OutputError::new(dir, e))?;
         remove_inner_staging(dir);
         let staging = dir.join(format!("{STAGING_PREFIX}{}", std::process::id()));
@@ -191,6 +208,7 @@ impl StagedOutput {
             staging,
             files: Vec::new(),
             mode: Mode::Update(lock),
+            policy,
             committed: false,
         })
     }
@@ -286,7 +304,7 @@ impl StagedOutput {
             .filter(|(_, t)| fs::symlink_metadata(t).is_ok())
             .map(|(n, _)| n.clone())
             .collect();
-        if !existing.is_empty() && check_replaceable(&self.dir).is_err() {
+        if !existing.is_empty() && check_replaceable(&self.dir, self.policy).is_err() {
             let count = existing.len();
             return Err(OutputError::refused(
                 &self.dir,
@@ -390,14 +408,18 @@ impl StagedFolder {
     /// left, and creates the empty partial folder beside `target` (its parent is created when
     /// missing). No check of what the target holds: the caller decides that it may go.
     pub fn create(target: &Path) -> Result<StagedFolder, OutputError> {
-        StagedFolder::create_checked(target, false)
+        StagedFolder::create_checked(target, None)
     }
 
-    fn create_checked(target: &Path, check: bool) -> Result<StagedFolder, OutputError> {
+    /// `check`: the policy under which the target's content may be replaced (`None`: no check).
+    fn create_checked(
+        target: &Path,
+        check: Option<ReplacePolicy>,
+    ) -> Result<StagedFolder, OutputError> {
         let err = |e| OutputError::new(target, e);
         let lock = OutputLock::acquire(target)?;
-        if check {
-            check_replaceable(target)?;
+        if let Some(policy) = check {
+            check_replaceable(target, policy)?;
         } else if target.exists() && !target.is_dir() {
             return Err(OutputError::refused(target, OutputRefusal::NotAFolder));
         }

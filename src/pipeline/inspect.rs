@@ -3,9 +3,10 @@
 //! summarise it with [`crate::inspect`].
 
 use crate::consistency::ConsistencyConfig;
+use crate::geodesy::Geodetic;
 use crate::inspect::{
     orbit_warnings, scene_checks, summarize_orbit, summarize_reconstruction, InspectedKind,
-    Inspection, MasksSummary, OrbitInput, ProjectInfo, SceneParts,
+    Inspection, MasksSummary, OrbitInput, PoiSource, ProjectInfo, SceneParts, Span,
 };
 use crate::io::esp::{read_esp_file, EspProject, Interpolation, MODEL_VERSION};
 use crate::io::ges::{read_tracking_file, Tracking};
@@ -203,4 +204,145 @@ fn masks_summary(dir: &Path) -> Result<MasksSummary, InputError> {
         count: paths.len(),
         sizes,
     })
+}
+
+fn position(p: &Geodetic) -> String {
+    let ns = if p.latitude_deg < 0.0 { 'S' } else { 'N' };
+    let ew = if p.longitude_deg < 0.0 { 'W' } else { 'E' };
+    format!(
+        "{:.6} {ns}, {:.6} {ew}",
+        p.latitude_deg.abs(),
+        p.longitude_deg.abs()
+    )
+}
+
+fn span(s: &Span, unit: &str, digits: usize) -> String {
+    if (s.max - s.min).abs() < 0.5 * 10f64.powi(-(digits as i32)) {
+        format!("{:.digits$}{unit}", s.mean)
+    } else {
+        format!(
+            "{:.digits$}{unit} (from {:.digits$} to {:.digits$}{unit})",
+            s.mean, s.min, s.max
+        )
+    }
+}
+
+/// The inspection as text, one figure a line (positions in WGS 84 degrees, lengths in metres),
+/// as `atoll inspect` prints it.
+pub fn inspection_text(found: &Inspection) -> String {
+    let kind = match found.kind {
+        InspectedKind::Project => "Google Earth Studio project",
+        InspectedKind::Tracking => "Google Earth Studio tracking export",
+        InspectedKind::Reconstruction => "Pi-Long reconstruction",
+        InspectedKind::Scene => "scene folder",
+    };
+    let mut out = format!("{}: {kind}\n", found.path);
+    if let Some(p) = &found.project {
+        out += &format!(
+            "  project:          {:?}, modelVersion {}, {} altitude\n",
+            p.name,
+            p.model_version,
+            if p.logarithmic_altitude {
+                "logarithmic"
+            } else {
+                "linear"
+            }
+        );
+    }
+    if let Some(o) = &found.orbit {
+        out += &format!(
+            "  frames:           {} at {} fps ({:.2} s), render {}×{}\n",
+            o.frames, o.frame_rate, o.duration_s, o.width, o.height
+        );
+        out += &format!("  orbit centre:     {}\n", position(&o.centre));
+        out += &format!("  orbit radius:     {}\n", span(&o.radius_m, " m", 1));
+        out += &format!("  camera altitude:  {}\n", span(&o.altitude_m, " m", 1));
+        match (&o.point_of_interest, o.point_of_interest_source) {
+            (Some(p), source) => {
+                let from = match source {
+                    Some(PoiSource::LinesOfSight) => "where the lines of sight meet",
+                    _ => "the project's camera target",
+                };
+                out += &format!(
+                    "  point of interest: {}, {:.1} m ({from})\n",
+                    position(p),
+                    p.height_m
+                );
+            }
+            (None, _) => out += "  point of interest: none\n",
+        }
+        match &o.fov_vertical_deg {
+            Some(f) => out += &format!("  field of view:    {} vertical\n", span(f, "°", 2)),
+            None => out += "  field of view:    not stated (Google Earth Studio's default)\n",
+        }
+    }
+    if let Some(r) = &found.reconstruction {
+        out += &format!("  reconstruction:   {} poses, {} points", r.poses, r.points);
+        if let Some((w, h)) = r.input_size {
+            out += &format!(", model input {w:.0}×{h:.0}");
+        }
+        if let Some(f) = &r.fov_vertical_deg {
+            out += &format!(", field of view {} vertical", span(f, "°", 2));
+        }
+        out += "\n";
+    }
+    if let Some(m) = &found.masks {
+        let sizes: Vec<String> = m
+            .sizes
+            .iter()
+            .map(|((w, h), n)| format!("{n} at {w}×{h}"))
+            .collect();
+        out += &format!("  masks:            {} ({})\n", m.count, sizes.join(", "));
+    }
+    if !found.checks.is_empty() {
+        out += "  checks:\n";
+        for c in &found.checks {
+            let mark = if c.ok { "ok  " } else { "FAIL" };
+            out += &format!("    {mark} {}: {}\n", c.name, c.detail);
+        }
+    }
+    for w in &found.warnings {
+        out += &format!("  warning: {w}\n");
+    }
+    out
+}
+
+#[cfg(test)]
+mod text_tests {
+    use super::*;
+
+    #[test]
+    fn the_sample_scene_as_text() {
+        let found =
+            inspect_path(Path::new("samples/liberty"), &ConsistencyConfig::default()).unwrap();
+        let text = inspection_text(&found);
+        assert!(
+            text.starts_with(&format!("{}: scene folder\n", found.path)),
+            "{text}"
+        );
+        assert!(text.contains("\n  orbit centre:     40.6"), "{text}");
+        assert!(text.contains("\n  checks:\n    ok   "), "{text}");
+    }
+
+    #[test]
+    fn spans_and_positions() {
+        let same = Span {
+            min: 2.0,
+            mean: 2.0,
+            max: 2.0,
+        };
+        assert_eq!(span(&same, " m", 1), "2.0 m");
+        let wide = Span {
+            min: 1.0,
+            mean: 2.0,
+            max: 3.0,
+        };
+        assert_eq!(span(&wide, " m", 1), "2.0 m (from 1.0 to 3.0 m)");
+        let p = Geodetic {
+            latitude_deg: -41.5,
+            longitude_deg: 174.25,
+            height_m: 0.0,
+        };
+        assert_eq!(position(&p), "41.500000 S, 174.250000 E");
+    }
 }

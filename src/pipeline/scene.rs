@@ -1,6 +1,8 @@
 //! A scene folder as `atoll run` and `atoll atlas` take it: `footage/` (the GES tracking export,
 //! optionally frames), `reconstruction/` and `masks/`.
 
+use crate::io::frames::FRAME_EXTENSIONS;
+use crate::io::pilong::POSES_FILE;
 use std::path::{Path, PathBuf};
 
 /// A scene folder that is not laid out as one.
@@ -29,6 +31,133 @@ pub enum SceneError {
         /// How many JSON files it holds.
         count: usize,
     },
+    /// A stage input is missing and there is no model to make it from the frames.
+    #[error(
+        "{}: no {}/ and no model {} to make it from the frames",
+        scene.display(),
+        input.folder(),
+        model.display()
+    )]
+    NoModel {
+        /// The scene folder.
+        scene: PathBuf,
+        /// The missing input.
+        input: SceneInput,
+        /// The model looked for.
+        model: PathBuf,
+    },
+}
+
+/// An input of a scene that a model stage can make from its frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SceneInput {
+    /// `reconstruction/`, made by `atoll reconstruct`.
+    Reconstruction,
+    /// `masks/`, made by `atoll segment`.
+    Masks,
+}
+
+impl SceneInput {
+    /// The input's folder name in a scene (and in a run's output folder).
+    pub fn folder(self) -> &'static str {
+        match self {
+            SceneInput::Reconstruction => "reconstruction",
+            SceneInput::Masks => "masks",
+        }
+    }
+
+    /// The model that makes it, in the scene's `models/` folder.
+    pub fn default_model(self) -> &'static str {
+        match self {
+            SceneInput::Reconstruction => "reconstruct.onnx",
+            SceneInput::Masks => "segment.onnx",
+        }
+    }
+
+    /// Whether the scene holds it: a Pi-Long pose file, or at least one PNG mask.
+    pub fn present(self, scene: &Path) -> bool {
+        let dir = scene.join(self.folder());
+        match self {
+            SceneInput::Reconstruction => dir.join(POSES_FILE).is_file(),
+            SceneInput::Masks => has_files(&dir, &["png"]),
+        }
+    }
+}
+
+/// Where a run takes a scene input from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum InputSource {
+    /// The scene's own folder (also when there are no frames to make it from: the measurement
+    /// then names what is missing).
+    InScene(PathBuf),
+    /// To be made from `frames` with `model` into `out`.
+    Make {
+        /// The scene's frames.
+        frames: PathBuf,
+        /// The model.
+        model: PathBuf,
+        /// Where the made input goes: `OUT/reconstruction` or `OUT/masks`.
+        out: PathBuf,
+    },
+}
+
+/// Where the input comes from for a run of `scene` into `out`: the scene's folder when it is
+/// there, else made from the scene's frames with `model` (default `SCENE/models/NAME.onnx`).
+///
+/// ```
+/// use atoll::pipeline::{input_source, InputSource, SceneInput};
+/// use std::path::Path;
+/// let scene = Path::new("samples/liberty");
+/// let from = input_source(scene, SceneInput::Masks, None, Path::new("out")).unwrap();
+/// assert_eq!(from, InputSource::InScene(scene.join("masks")));
+/// ```
+pub fn input_source(
+    scene: &Path,
+    input: SceneInput,
+    model: Option<&Path>,
+    out: &Path,
+) -> Result<InputSource, SceneError> {
+    let in_scene = scene.join(input.folder());
+    if input.present(scene) {
+        return Ok(InputSource::InScene(in_scene));
+    }
+    let model = model
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| scene.join("models").join(input.default_model()));
+    match scene_frames(scene) {
+        Some(frames) if model.is_file() => Ok(InputSource::Make {
+            frames,
+            model,
+            out: out.join(input.folder()),
+        }),
+        Some(_) => Err(SceneError::NoModel {
+            scene: scene.to_path_buf(),
+            input,
+            model,
+        }),
+        None => Ok(InputSource::InScene(in_scene)),
+    }
+}
+
+/// `footage/frames/`, else `footage/` itself, when it holds images.
+fn scene_frames(scene: &Path) -> Option<PathBuf> {
+    let footage = scene.join("footage");
+    [footage.join("frames"), footage]
+        .into_iter()
+        .find(|d| has_files(d, &FRAME_EXTENSIONS))
+}
+
+/// Whether `dir` holds a file with one of `extensions` (any case).
+fn has_files(dir: &Path, extensions: &[&str]) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|entries| {
+        entries.flatten().any(|e| {
+            let p = e.path();
+            p.is_file()
+                && p.extension()
+                    .and_then(|x| x.to_str())
+                    .is_some_and(|x| extensions.iter().any(|e| x.eq_ignore_ascii_case(e)))
+        })
+    })
 }
 
 /// The tracking JSON of a footage folder: `tracking.json`, or the only `.json` file there.
@@ -56,5 +185,46 @@ pub fn find_tracking(footage: &Path) -> Result<PathBuf, SceneError> {
             footage: footage.to_path_buf(),
             count,
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inputs_are_taken_made_or_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let scene = tmp.path().join("scene");
+        let out = tmp.path().join("out");
+        std::fs::create_dir_all(scene.join("footage/frames")).unwrap();
+        // No frames: the scene's folder, for the measurement to say it is missing.
+        let from = input_source(&scene, SceneInput::Masks, None, &out).unwrap();
+        assert_eq!(from, InputSource::InScene(scene.join("masks")));
+        std::fs::write(scene.join("footage/frames/0001.PNG"), b"").unwrap();
+        let err = input_source(&scene, SceneInput::Masks, None, &out).unwrap_err();
+        assert!(matches!(
+            err,
+            SceneError::NoModel {
+                input: SceneInput::Masks,
+                ..
+            }
+        ));
+        assert!(err.to_string().contains("no masks/ and no model"), "{err}");
+        std::fs::create_dir_all(scene.join("models")).unwrap();
+        std::fs::write(scene.join("models/segment.onnx"), b"").unwrap();
+        let from = input_source(&scene, SceneInput::Masks, None, &out).unwrap();
+        assert_eq!(
+            from,
+            InputSource::Make {
+                frames: scene.join("footage/frames"),
+                model: scene.join("models/segment.onnx"),
+                out: out.join("masks"),
+            }
+        );
+        std::fs::create_dir_all(scene.join("masks")).unwrap();
+        std::fs::write(scene.join("masks/0001.png"), b"").unwrap();
+        assert!(SceneInput::Masks.present(&scene));
+        assert!(!SceneInput::Reconstruction.present(&scene));
     }
 }

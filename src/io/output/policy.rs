@@ -20,12 +20,31 @@ const RECORDS: [(&str, &str); 4] = [
 /// Entries shown in a refusal.
 const SHOWN: usize = 4;
 
+/// Which output folders a writer may replace: said by its caller, for the folder it writes.
+///
+/// ```
+/// use atoll::io::output::{check_replaceable, ReplacePolicy};
+/// let tmp = tempfile::tempdir().unwrap();
+/// std::fs::write(tmp.path().join("notes.txt"), "mine").unwrap();
+/// assert!(check_replaceable(tmp.path(), ReplacePolicy::AtollOnly).is_err());
+/// assert!(check_replaceable(tmp.path(), ReplacePolicy::Any).is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ReplacePolicy {
+    /// Only a missing or empty folder, or one atoll wrote (the default).
+    #[default]
+    AtollOnly,
+    /// Any folder, also one of someone else's files (the user asked for it): its whole content
+    /// is replaced by the new set. Never a file, nor an input.
+    Any,
+}
+
 /// Checks that `dir` may receive a new output set: it is missing, an empty folder, a folder atoll
 /// wrote (it holds atoll's `report.json`, `comparison.json`, `atlas.json` or `inference.json`,
-/// or this process made it), or one the user allowed replacing
-/// ([`super::permit_replacing`]). A file there, or a folder of someone else's files, is refused
-/// with [`OutputRefusal::NotAFolder`] or [`OutputRefusal::NotAtollFolder`].
-pub fn check_replaceable(dir: &Path) -> Result<(), OutputError> {
+/// or this process made it), or any folder with [`ReplacePolicy::Any`]. A file there, or a
+/// folder of someone else's files, is refused with [`OutputRefusal::NotAFolder`] or
+/// [`OutputRefusal::NotAtollFolder`].
+pub fn check_replaceable(dir: &Path, policy: ReplacePolicy) -> Result<(), OutputError> {
     let meta = match fs::metadata(dir) {
         Ok(m) => m,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
@@ -34,7 +53,7 @@ pub fn check_replaceable(dir: &Path) -> Result<(), OutputError> {
     if !meta.is_dir() {
         return Err(OutputError::refused(dir, OutputRefusal::NotAFolder));
     }
-    if registry::is_permitted(dir) || registry::is_fresh(dir) {
+    if policy == ReplacePolicy::Any || registry::is_fresh(dir) {
         return Ok(());
     }
     let mut foreign: Vec<String> = Vec::new();
@@ -82,9 +101,13 @@ fn holds_key(path: &Path, key: &str) -> bool {
 
 /// Checks that the output folder `out` is neither one of the `inputs` (files or folders the
 /// run reads), nor inside one, nor around one (replacing it would remove the input), then that
-/// it may be replaced ([`check_replaceable`]). Paths are compared after resolving symbolic
-/// links and `..`, so another spelling of an input is caught too.
-pub fn check_output_folder(out: &Path, inputs: &[&Path]) -> Result<(), OutputError> {
+/// it may be replaced under `policy` ([`check_replaceable`]). Paths are compared after
+/// resolving symbolic links and `..`, so another spelling of an input is caught too.
+pub fn check_output_folder(
+    out: &Path,
+    inputs: &[&Path],
+    policy: ReplacePolicy,
+) -> Result<(), OutputError> {
     let resolved_out = resolve(out);
     for input in inputs {
         let resolved = resolve(input);
@@ -97,7 +120,7 @@ pub fn check_output_folder(out: &Path, inputs: &[&Path]) -> Result<(), OutputErr
             ));
         }
     }
-    check_replaceable(out)
+    check_replaceable(out, policy)
 }
 
 /// `path` made absolute with its longest existing ancestor canonicalised (links and `..`
@@ -130,34 +153,35 @@ mod tests {
     fn foreign_folders_are_refused_and_atoll_folders_accepted() {
         let tmp = tempfile::tempdir().unwrap();
         let out = tmp.path().join("out");
-        check_replaceable(&out).unwrap();
+        check_replaceable(&out, ReplacePolicy::AtollOnly).unwrap();
         fs::create_dir(&out).unwrap();
-        check_replaceable(&out).unwrap();
+        check_replaceable(&out, ReplacePolicy::AtollOnly).unwrap();
         fs::write(out.join("notes.txt"), "mine").unwrap();
-        let err = check_replaceable(&out).unwrap_err();
+        let err = check_replaceable(&out, ReplacePolicy::AtollOnly).unwrap_err();
         assert!(matches!(
             err.refusal(),
             Some(OutputRefusal::NotAtollFolder { count: 1, .. })
         ));
         assert!(super::super::tests::chain(&err).contains("notes.txt"));
         fs::write(out.join("report.json"), r#"{"name": "x"}"#).unwrap();
-        assert!(check_replaceable(&out).is_err(), "not atoll's report");
+        assert!(
+            check_replaceable(&out, ReplacePolicy::AtollOnly).is_err(),
+            "not atoll's report"
+        );
         fs::write(out.join("report.json"), r#"{"atoll_version": "0.1.0"}"#).unwrap();
-        check_replaceable(&out).unwrap();
+        check_replaceable(&out, ReplacePolicy::AtollOnly).unwrap();
         let file = tmp.path().join("file");
         fs::write(&file, "x").unwrap();
-        let err = check_replaceable(&file).unwrap_err();
+        let err = check_replaceable(&file, ReplacePolicy::AtollOnly).unwrap_err();
         assert!(matches!(err.refusal(), Some(OutputRefusal::NotAFolder)));
         let other = tmp.path().join("other");
         fs::create_dir(&other).unwrap();
         fs::write(other.join("a"), "a").unwrap();
-        permit_and_check(&other);
-    }
-
-    fn permit_and_check(dir: &Path) {
-        assert!(check_replaceable(dir).is_err());
-        registry::permit_replacing(dir);
-        check_replaceable(dir).unwrap();
+        assert!(check_replaceable(&other, ReplacePolicy::AtollOnly).is_err());
+        check_replaceable(&other, ReplacePolicy::Any).unwrap();
+        // Not even `Any` replaces a file by a folder.
+        let err = check_replaceable(&file, ReplacePolicy::Any).unwrap_err();
+        assert!(matches!(err.refusal(), Some(OutputRefusal::NotAFolder)));
     }
 
     #[test]
@@ -173,14 +197,19 @@ mod tests {
             scene.clone(),
             tmp.path().to_path_buf(),
         ] {
-            let err = check_output_folder(&out, &[&masks]).unwrap_err();
+            let err = check_output_folder(&out, &[&masks], ReplacePolicy::AtollOnly).unwrap_err();
             assert!(
                 matches!(err.refusal(), Some(OutputRefusal::OverlapsInput { .. })),
                 "{}",
                 out.display()
             );
         }
-        check_output_folder(&scene.join("out"), &[&masks]).unwrap();
-        check_output_folder(&tmp.path().join("runs/a"), &[&masks]).unwrap();
+        check_output_folder(&scene.join("out"), &[&masks], ReplacePolicy::AtollOnly).unwrap();
+        check_output_folder(
+            &tmp.path().join("runs/a"),
+            &[&masks],
+            ReplacePolicy::AtollOnly,
+        )
+        .unwrap();
     }
 }

@@ -1,6 +1,11 @@
 //! Process-wide bookkeeping of outputs being written: what to remove should the process be
-//! interrupted (Ctrl-C, SIGTERM), which folders this process finished (so that an enclosing
-//! output set carries them along) and which foreign folders the user allowed replacing.
+//! interrupted (Ctrl-C, SIGTERM), and which folders this process finished (so that an enclosing
+//! output set carries them along).
+//!
+//! These lists are global on purpose: a signal handler has no caller to be handed a value, and
+//! must find every partial folder of the process, whichever writer made it. Which folders a
+//! writer may replace is not kept here: each caller says so with a
+//! [`ReplacePolicy`](super::ReplacePolicy).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -10,8 +15,6 @@ use std::sync::{Mutex, MutexGuard};
 static CLEANUP: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 /// Folders this process committed (absolute paths).
 static FRESH: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-/// Folders the user allowed replacing although atoll did not write them (absolute paths).
-static PERMITTED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
 fn guard(m: &'static Mutex<Vec<PathBuf>>) -> MutexGuard<'static, Vec<PathBuf>> {
     m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
@@ -46,18 +49,6 @@ pub(super) fn mark_fresh(dir: &Path) {
 pub(super) fn is_fresh(dir: &Path) -> bool {
     let dir = absolute(dir);
     guard(&FRESH).contains(&dir)
-}
-
-/// Allows [`super::StagedOutput::create`] and [`super::check_output_folder`] to replace `dir`
-/// although it holds files atoll did not write (the user asked for it). Its whole content is
-/// replaced by the new set.
-pub fn permit_replacing(dir: &Path) {
-    guard(&PERMITTED).push(absolute(dir));
-}
-
-pub(super) fn is_permitted(dir: &Path) -> bool {
-    let dir = absolute(dir);
-    guard(&PERMITTED).contains(&dir)
 }
 
 /// Removes every registered partial folder and lock file (best effort).

@@ -37,6 +37,26 @@ impl AtlasRecord {
             .filter(|r| r.row.status == status)
             .count()
     }
+
+    /// The names of the failed islands, in manifest order.
+    pub fn failed(&self) -> Vec<&str> {
+        self.islands
+            .iter()
+            .filter(|r| r.row.status == Status::Failed)
+            .map(|r| r.row.name.as_str())
+            .collect()
+    }
+
+    /// The islands counted by how they ended, in one line.
+    pub fn tally(&self) -> String {
+        format!(
+            "{} done, {} failed, {} planned only, {} missing",
+            self.count(Status::Done),
+            self.count(Status::Failed),
+            self.count(Status::Planned),
+            self.count(Status::Missing)
+        )
+    }
 }
 
 /// Writes atlas.json, summary.csv, islands.geojson and index.html into the locked atlas folder
