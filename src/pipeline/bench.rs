@@ -495,7 +495,7 @@ mod tests {
         .unwrap();
         let cfg = BenchConfig {
             frames: 12,
-            size: (320, 180),
+            size: (640, 360),
             outline,
             work: tmp.path().join("work"),
         };
