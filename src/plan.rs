@@ -15,6 +15,7 @@
 
 pub mod framing;
 pub mod preview;
+pub mod site;
 
 use crate::camera::{Camera, Intrinsics, Pose};
 use crate::geodesy::{ecef_to_enu_rotation, Geodetic, LocalFrame};

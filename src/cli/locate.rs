@@ -126,11 +126,16 @@ pub fn point_place_flagged(
     longitude_deg: f64,
     config: &CoastConfig,
 ) -> Result<(Place, CoastHit, Option<Place>)> {
-    point_place(gazetteer, latitude_deg, longitude_deg, config).map_err(|e| match e {
+    point_place(gazetteer, latitude_deg, longitude_deg, config).map_err(with_flags)
+}
+
+/// The coastline index's error, with the flags that search elsewhere.
+pub fn with_flags(e: CoastError) -> anyhow::Error {
+    match e {
         CoastError::Damaged { .. } => e.into(),
         e => anyhow::Error::new(e)
             .context("with --lat/--lon (raise --max-distance to search farther)"),
-    })
+    }
 }
 
 fn locate_point(gazetteer: &Gazetteer, args: &LocateArgs, lat: f64, lon: f64) -> Result<()> {

@@ -5,17 +5,13 @@ use super::ui::Ui;
 use super::UsageError;
 use anyhow::Context;
 use atoll::gazetteer::coast::CoastConfig;
+use atoll::gazetteer::describe::hit_text;
 use atoll::gazetteer::Gazetteer;
 use atoll::io::esp::{write_esp, EspProject};
 use atoll::io::output::write_file_atomic;
+use atoll::plan::site::{site_at_point, PointSite, DEFAULT_EXTENT_M};
 use atoll::plan::{plan_orbit, preview::path_geojson, PlanConfig, Site};
 use std::path::{Path, PathBuf};
-
-/// Island size assumed with --lat/--lon when --extent is not given and no island polygon is
-/// found, metres.
-pub const DEFAULT_EXTENT_M: f64 = 500.0;
-/// Largest island framed from its polygon with --lat/--lon (plan_orbit's limit), metres.
-const MAX_ORBIT_EXTENT_M: f64 = 1e6;
 
 /// Arguments of `atoll plan`.
 #[derive(Debug, clap::Args)]
@@ -114,55 +110,44 @@ fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
 /// island's size (a point on
 /// a landmass too large to orbit keeps the point and the default size, with a warning).
 fn point_site(args: &PlanArgs, ui: &Ui, lat: f64, lon: f64) -> anyhow::Result<Site> {
-    let at_point = |extent_m: f64| Site {
-        name: format!("{lat:.5}, {lon:.5}"),
-        latitude_deg: lat,
-        longitude_deg: lon,
-        extent_m,
-    };
     let valid = (-90.0..=90.0).contains(&lat) && (-180.0..=180.0).contains(&lon);
     if let Some(extent_m) = args.extent {
-        return Ok(at_point(extent_m));
+        return Ok(Site::at_point(lat, lon, extent_m));
     }
     if !valid {
         // plan_orbit says what is wrong with the coordinates.
-        return Ok(at_point(DEFAULT_EXTENT_M));
+        return Ok(Site::at_point(lat, lon, DEFAULT_EXTENT_M));
     }
     let g = match &args.gazetteer {
         Some(path) => Gazetteer::with_user_file(path)
             .with_context(|| format!("loading --gazetteer {}", path.display()))?,
         None => Gazetteer::embedded(),
     };
-    let config = CoastConfig::default();
-    match super::locate::point_place_flagged(&g, lat, lon, &config) {
-        Ok((place, hit, named)) if place.extent_m() < MAX_ORBIT_EXTENT_M => {
-            ui.say(&format!(
-                "island: {}",
-                atoll::gazetteer::describe::hit_text(&hit, named.as_ref())
-            ));
-            let (latitude_deg, longitude_deg) = place.centre_deg();
-            Ok(Site {
-                name: named.map_or_else(|| at_point(0.0).name, |n| n.name),
-                latitude_deg,
-                longitude_deg,
-                extent_m: place.extent_m(),
-            })
+    match site_at_point(&g, lat, lon, &CoastConfig::default()) {
+        Ok(PointSite::Island { site, hit, named }) => {
+            ui.say(&format!("island: {}", hit_text(&hit, named.as_ref())));
+            Ok(site)
         }
-        Ok((place, hit, _)) => {
+        Ok(PointSite::TooLarge {
+            site,
+            hit,
+            extent_m,
+        }) => {
             eprintln!(
                 "warning: the point lies on GSHHG polygon {} ({:.0} km², {:.0} km across), too \
                  large to orbit; orbiting the point with {DEFAULT_EXTENT_M} m (give --extent)",
                 hit.polygon.id,
                 hit.polygon.area_m2 / 1e6,
-                place.extent_m() / 1e3
+                extent_m / 1e3
             );
-            Ok(at_point(DEFAULT_EXTENT_M))
+            Ok(site)
         }
         Err(e) => {
+            let e = super::locate::with_flags(e);
             eprintln!(
                 "warning: {e:#}; orbiting the point with {DEFAULT_EXTENT_M} m (give --extent)"
             );
-            Ok(at_point(DEFAULT_EXTENT_M))
+            Ok(Site::at_point(lat, lon, DEFAULT_EXTENT_M))
         }
     }
 }
