@@ -6,9 +6,9 @@ use super::{emit, UsageError};
 use anyhow::{Context, Result};
 use atoll::gazetteer::coast::{CoastConfig, CoastError, CoastHit};
 use atoll::gazetteer::describe::{
-    candidates_json, candidates_text, hit_json, hit_text, place_json, place_text, point_place,
+    candidates_json, candidates_text, hit_text, located_json, place_text, point_json, point_place,
 };
-use atoll::gazetteer::{Gazetteer, LocateConfig, LocateError, Place};
+use atoll::gazetteer::{Gazetteer, LocateConfig, Place};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -86,12 +86,7 @@ pub fn run(args: LocateArgs, ui: &Ui) -> Result<()> {
     match gazetteer.locate(&name) {
         Ok(place) => {
             if args.json {
-                let doc = json!({
-                    "query": name,
-                    "status": "found",
-                    "place": place_json(place),
-                    "candidates": candidates_json(&candidates),
-                });
+                let doc = located_json(&name, Ok(place), &candidates);
                 emit(&format!("{}\n", serde_json::to_string_pretty(&doc)?))?;
             } else {
                 emit(&place_text(place))?;
@@ -100,16 +95,7 @@ pub fn run(args: LocateArgs, ui: &Ui) -> Result<()> {
         }
         Err(err) => {
             if args.json {
-                let status = match err {
-                    LocateError::Ambiguous { .. } => "ambiguous",
-                    LocateError::NotFound { .. } => "not_found",
-                };
-                let doc = json!({
-                    "query": name,
-                    "status": status,
-                    "error": err.to_string(),
-                    "candidates": candidates_json(&candidates),
-                });
+                let doc = located_json(&name, Err(&err), &candidates);
                 emit(&format!("{}\n", serde_json::to_string_pretty(&doc)?))?;
             }
             Err(anyhow::Error::new(err).context(format!(
@@ -145,13 +131,7 @@ fn locate_point(gazetteer: &Gazetteer, args: &LocateArgs, lat: f64, lon: f64) ->
     };
     let (place, hit, named) = point_place_flagged(gazetteer, lat, lon, &config)?;
     if args.json {
-        let doc = json!({
-            "query": { "latitude_deg": lat, "longitude_deg": lon },
-            "status": "found",
-            "place": place_json(&place),
-            "polygon": hit_json(&hit),
-            "named": named.as_ref().map(place_json),
-        });
+        let doc = point_json(lat, lon, &place, &hit, named.as_ref());
         emit(&format!("{}\n", serde_json::to_string_pretty(&doc)?))
     } else {
         emit(&format!(

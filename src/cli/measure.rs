@@ -364,20 +364,6 @@ pub fn measure_to(
     };
     let report = measure_scene(inputs, out, name, config, &progress)?;
     progress.bar.finish_and_clear();
-    let coast = report.coastline.as_ref().map_or(String::new(), |c| {
-        format!(
-            "; coastline {:.0} m at a {:.0} m ruler",
-            c.length_m, c.headline_ruler_m
-        )
-    });
-    ui.say(&format!(
-        "area {:.0} m² (95% interval {:.0}–{:.0}); paper's rule {:.0} m²{coast}; alignment RMSE {:.2} m; products in {}",
-        report.area_m2,
-        report.area_interval_m2[0],
-        report.area_interval_m2[1],
-        report.area_paper_m2,
-        report.alignment.rmse_m,
-        out.display()
-    ));
+    ui.say(&report.summary(out));
     Ok(report)
 }

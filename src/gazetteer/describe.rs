@@ -3,7 +3,7 @@
 //! distances metres; areas m².
 
 use super::coast::{self, CoastConfig, CoastError, CoastHit};
-use super::{Candidate, Gazetteer, Place};
+use super::{Candidate, Gazetteer, LocateError, Place};
 use serde_json::json;
 
 /// The GSHHG land polygon that holds a point (WGS 84 degrees) or has the nearest coastline, as
@@ -82,6 +82,50 @@ pub fn candidates_json(candidates: &[Candidate<'_>]) -> serde_json::Value {
             })
         })
         .collect()
+}
+
+/// The answer to a name query as JSON: `status` `found` (with the place), `ambiguous` or
+/// `not_found` (with the error), and the ranked candidates.
+pub fn located_json(
+    query: &str,
+    result: Result<&Place, &LocateError>,
+    candidates: &[Candidate<'_>],
+) -> serde_json::Value {
+    match result {
+        Ok(place) => json!({
+            "query": query,
+            "status": "found",
+            "place": place_json(place),
+            "candidates": candidates_json(candidates),
+        }),
+        Err(err) => json!({
+            "query": query,
+            "status": match err {
+                LocateError::Ambiguous { .. } => "ambiguous",
+                LocateError::NotFound { .. } => "not_found",
+            },
+            "error": err.to_string(),
+            "candidates": candidates_json(candidates),
+        }),
+    }
+}
+
+/// The answer to a point query ([`point_place`]) as JSON: the place, its polygon and the
+/// named place it is.
+pub fn point_json(
+    latitude_deg: f64,
+    longitude_deg: f64,
+    place: &Place,
+    hit: &CoastHit,
+    named: Option<&Place>,
+) -> serde_json::Value {
+    json!({
+        "query": { "latitude_deg": latitude_deg, "longitude_deg": longitude_deg },
+        "status": "found",
+        "place": place_json(place),
+        "polygon": hit_json(hit),
+        "named": named.map(place_json),
+    })
 }
 
 /// The polygon of a point's hit as JSON.
@@ -206,6 +250,9 @@ mod tests {
         let line = hit_text(&hit, Some(&place));
         assert!(line.starts_with("GSHHG polygon "), "{line}");
         assert_eq!(hit_json(&hit)["holds_point"], hit.distance_m == 0.0);
+        let doc = point_json(40.699, -74.04, &place, &hit, Some(&place));
+        assert_eq!(doc["status"], "found");
+        assert_eq!(doc["named"]["name"], place.name);
         let far = CoastConfig {
             max_distance_m: 1.0,
             ..CoastConfig::default()

@@ -503,6 +503,27 @@ impl Report {
             inference,
         }
     }
+
+    /// The run in one line: the area with its interval and the paper's rule (m²), the
+    /// coastline's length at its ruler (metres), the alignment RMSE, and where the products are.
+    pub fn summary(&self, out: &std::path::Path) -> String {
+        let coast = self.coastline.as_ref().map_or(String::new(), |c| {
+            format!(
+                "; coastline {:.0} m at a {:.0} m ruler",
+                c.length_m, c.headline_ruler_m
+            )
+        });
+        format!(
+            "area {:.0} m² (95% interval {:.0}–{:.0}); paper's rule {:.0} m²{coast}; alignment \
+             RMSE {:.2} m; products in {}",
+            self.area_m2,
+            self.area_interval_m2[0],
+            self.area_interval_m2[1],
+            self.area_paper_m2,
+            self.alignment.rmse_m,
+            out.display()
+        )
+    }
 }
 
 /// File name of an inference record, written by `atoll reconstruct` into its output folder and
