@@ -5,17 +5,13 @@ use super::ui::Ui;
 use super::UsageError;
 use anyhow::Context;
 use atoll::gazetteer::coast::CoastConfig;
-use atoll::gazetteer::{Gazetteer, Place};
+use atoll::gazetteer::describe::hit_text;
+use atoll::gazetteer::Gazetteer;
 use atoll::io::esp::{write_esp, EspProject};
 use atoll::io::output::write_file_atomic;
-use atoll::plan::{plan_orbit, preview::path_geojson, OrbitPlan, PlanConfig, Site};
+use atoll::plan::site::{site_at_point, PointSite, DEFAULT_EXTENT_M};
+use atoll::plan::{plan_orbit, preview::path_geojson, PlanConfig, Site};
 use std::path::{Path, PathBuf};
-
-/// Island size assumed with --lat/--lon when --extent is not given and no island polygon is
-/// found, metres.
-pub const DEFAULT_EXTENT_M: f64 = 500.0;
-/// Largest island framed from its polygon with --lat/--lon (plan_orbit's limit), metres.
-const MAX_ORBIT_EXTENT_M: f64 = 1e6;
 
 /// Arguments of `atoll plan`.
 #[derive(Debug, clap::Args)]
@@ -72,19 +68,6 @@ pub fn path_file(esp: &Path) -> PathBuf {
     esp.with_extension("path.geojson")
 }
 
-/// Centre of a place's bounding box (across the antimeridian too), or its point when the box is
-/// degenerate: the orbit is centred on the island's extent, not on a label point near one shore.
-fn place_centre(p: &Place) -> (f64, f64) {
-    let [west, south, east, north] = p.bbox_deg;
-    let width = (east - west).rem_euclid(360.0);
-    if !(width > 0.0 && north > south) || width > 180.0 {
-        return (p.latitude_deg, p.longitude_deg);
-    }
-    let lon = west + width / 2.0;
-    let lon = if lon > 180.0 { lon - 360.0 } else { lon };
-    ((south + north) / 2.0, lon)
-}
-
 fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
     match (&args.name, args.lat, args.lon) {
         (Some(name), _, _) => {
@@ -93,7 +76,7 @@ fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
                 None => Gazetteer::embedded(),
             };
             let place = g.locate(name)?;
-            let (latitude_deg, longitude_deg) = place_centre(place);
+            let (latitude_deg, longitude_deg) = place.centre_deg();
             let extent_m = match args.extent {
                 Some(e) => e,
                 None if place.extent_m() > 0.0 => place.extent_m(),
@@ -122,87 +105,49 @@ fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
     }
 }
 
-fn summary(plan: &OrbitPlan) -> Vec<String> {
-    vec![
-        format!(
-            "orbit: {} frames at {} fps ({:.1} s), {}x{} px, vertical fov {}°",
-            plan.frames.len(),
-            plan.frame_rate,
-            plan.duration_s(),
-            plan.width,
-            plan.height,
-            plan.fov_deg
-        ),
-        format!(
-            "       radius {:.1} m, altitude {:.1} m, {:.1} m from the centre at {:.1}° off nadir",
-            plan.radius_m, plan.altitude_m, plan.distance_m, plan.view_tilt_deg
-        ),
-        format!(
-            "       centre {:.6}, {:.6}; island {:.0} m across, edge at {:.0}% of the half-frame, \
-             covering at least {:.1}% of each frame",
-            plan.target.latitude_deg,
-            plan.target.longitude_deg,
-            plan.site.extent_m,
-            plan.worst_extent * 100.0,
-            plan.min_coverage * 100.0
-        ),
-    ]
-}
-
 /// The site for `--lat/--lon`: with `--extent`, the point itself; otherwise the GSHHG land
 /// polygon holding the point, or with the nearest coast, gives the orbit's centre and the
 /// island's size (a point on
 /// a landmass too large to orbit keeps the point and the default size, with a warning).
 fn point_site(args: &PlanArgs, ui: &Ui, lat: f64, lon: f64) -> anyhow::Result<Site> {
-    let at_point = |extent_m: f64| Site {
-        name: format!("{lat:.5}, {lon:.5}"),
-        latitude_deg: lat,
-        longitude_deg: lon,
-        extent_m,
-    };
     let valid = (-90.0..=90.0).contains(&lat) && (-180.0..=180.0).contains(&lon);
     if let Some(extent_m) = args.extent {
-        return Ok(at_point(extent_m));
+        return Ok(Site::at_point(lat, lon, extent_m));
     }
     if !valid {
         // plan_orbit says what is wrong with the coordinates.
-        return Ok(at_point(DEFAULT_EXTENT_M));
+        return Ok(Site::at_point(lat, lon, DEFAULT_EXTENT_M));
     }
     let g = match &args.gazetteer {
         Some(path) => Gazetteer::with_user_file(path)
             .with_context(|| format!("loading --gazetteer {}", path.display()))?,
         None => Gazetteer::embedded(),
     };
-    let config = CoastConfig::default();
-    match super::locate::point_place(&g, lat, lon, &config) {
-        Ok((place, hit, named)) if place.extent_m() < MAX_ORBIT_EXTENT_M => {
-            ui.say(&format!(
-                "island: {}",
-                super::locate::hit_text(&hit, named.as_ref())
-            ));
-            let (latitude_deg, longitude_deg) = place_centre(&place);
-            Ok(Site {
-                name: named.map_or_else(|| at_point(0.0).name, |n| n.name),
-                latitude_deg,
-                longitude_deg,
-                extent_m: place.extent_m(),
-            })
+    match site_at_point(&g, lat, lon, &CoastConfig::default()) {
+        Ok(PointSite::Island { site, hit, named }) => {
+            ui.say(&format!("island: {}", hit_text(&hit, named.as_ref())));
+            Ok(site)
         }
-        Ok((place, hit, _)) => {
+        Ok(PointSite::TooLarge {
+            site,
+            hit,
+            extent_m,
+        }) => {
             eprintln!(
                 "warning: the point lies on GSHHG polygon {} ({:.0} km², {:.0} km across), too \
                  large to orbit; orbiting the point with {DEFAULT_EXTENT_M} m (give --extent)",
                 hit.polygon.id,
                 hit.polygon.area_m2 / 1e6,
-                place.extent_m() / 1e3
+                extent_m / 1e3
             );
-            Ok(at_point(DEFAULT_EXTENT_M))
+            Ok(site)
         }
         Err(e) => {
+            let e = super::locate::with_flags(e);
             eprintln!(
                 "warning: {e:#}; orbiting the point with {DEFAULT_EXTENT_M} m (give --extent)"
             );
-            Ok(at_point(DEFAULT_EXTENT_M))
+            Ok(Site::at_point(lat, lon, DEFAULT_EXTENT_M))
         }
     }
 }
@@ -257,7 +202,7 @@ pub fn run(args: PlanArgs, ui: &Ui) -> anyhow::Result<()> {
     write_file_atomic(&args.out, |w| w.write_all(&esp_bytes))?;
     let text = serde_json::to_string_pretty(&path_geojson(&plan))? + "\n";
     write_file_atomic(&geojson_path, |w| w.write_all(text.as_bytes()))?;
-    for line in summary(&plan) {
+    for line in plan.summary() {
         ui.say(&line);
     }
     for w in &plan.warnings {
