@@ -293,8 +293,7 @@ pub fn refine_shore(
     let width = 2 + 2 * blocks;
     let zero = || Tally {
         votes: vec![0u32; probes.len() * width],
-        cot_sum: 0.0,
-        cot_n: 0,
+        cot: vec![(0.0, 0); frames],
     };
     let tally = (0..frames)
         .into_par_iter()
@@ -311,6 +310,7 @@ pub fn refine_shore(
             };
             let c = cam.pose.centre;
             let b = block_of(frame);
+            let (mut cot_sum, mut cot_n) = (0.0, 0u64);
             for (p, a) in probes.iter().zip(acc.votes.chunks_exact_mut(width)) {
                 let (dx, dy) = (c.x - p.x, c.y - p.y);
                 let len = dx.hypot(dy);
@@ -326,19 +326,24 @@ pub fn refine_shore(
                     a[3 + 2 * b] += 1;
                     let rise = c.z - sea_level_m;
                     if rise > 0.0 {
-                        acc.cot_sum += len / rise;
-                        acc.cot_n += 1;
+                        cot_sum += len / rise;
+                        cot_n += 1;
                     }
                 }
             }
+            acc.cot[frame] = (cot_sum, cot_n);
             Ok(acc)
         })
         .try_reduce(zero, |mut a, b| {
             for (x, y) in a.votes.iter_mut().zip(&b.votes) {
                 *x += y;
             }
-            a.cot_sum += b.cot_sum;
-            a.cot_n += b.cot_n;
+            // Each frame is in one accumulator only: the sums stay in frame order, so the
+            // result does not depend on how the frames were split between threads.
+            for (x, y) in a.cot.iter_mut().zip(&b.cot) {
+                x.0 += y.0;
+                x.1 += y.1;
+            }
             Ok(a)
         })?;
     let votes: Vec<&[u32]> = tally.votes.chunks_exact(width).collect();
@@ -387,8 +392,12 @@ pub fn refine_shore(
             .map(|r| r.length::<Euclidean>())
             .sum()
     };
-    let mean_cot = if tally.cot_n > 0 {
-        tally.cot_sum / tally.cot_n as f64
+    let (cot_sum, cot_n) = tally
+        .cot
+        .iter()
+        .fold((0.0, 0u64), |(s, n), (fs, fn_)| (s + fs, n + fn_));
+    let mean_cot = if cot_n > 0 {
+        cot_sum / cot_n as f64
     } else {
         0.0
     };
@@ -419,9 +428,8 @@ pub fn refine_shore(
 struct Tally {
     /// Per probe `2 + 2·blocks` counts: island votes and votes, then the same for each block.
     votes: Vec<u32>,
-    /// Sum of the cotangent of every vote's elevation angle, and how many.
-    cot_sum: f64,
-    cot_n: u64,
+    /// Per frame, the sum of the cotangent of its votes' elevation angles, and how many.
+    cot: Vec<(f64, u64)>,
 }
 
 /// Delete-one-block jackknife standard deviation of the number of decided probes that are
