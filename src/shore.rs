@@ -291,61 +291,42 @@ pub fn refine_shore(
     // Per probe: island votes and votes in all, then the same per block of frames; and per
     // probe the votes' summed cotangent of elevation.
     let width = 2 + 2 * blocks;
-    let zero = || Tally {
-        votes: vec![0u32; probes.len() * width],
-        cot: vec![(0.0, 0); frames],
-    };
-    let tally = (0..frames)
-        .into_par_iter()
-        .try_fold(zero, |mut acc, frame| -> Result<Tally, ShoreError> {
-            let mask = views
-                .masks
-                .mask(frame)
-                .map_err(|source| ShoreError::Mask { frame, source })?;
-            let cam = Camera {
-                intrinsics: views.cameras[frame]
-                    .intrinsics
-                    .scaled_to(mask.width(), mask.height()),
-                pose: views.cameras[frame].pose,
-            };
-            let c = cam.pose.centre;
-            let b = block_of(frame);
-            let (mut cot_sum, mut cot_n) = (0.0, 0u64);
-            for (p, a) in probes.iter().zip(acc.votes.chunks_exact_mut(width)) {
-                let (dx, dy) = (c.x - p.x, c.y - p.y);
-                let len = dx.hypot(dy);
-                if len <= 0.0 || (dx * p.normal[0] + dy * p.normal[1]) < cos_max * len {
-                    continue;
+    // One block of frames at a time, its frames in parallel, each worker with one pair of counts
+    // a probe (8 bytes): the scratch is a few workers' pairs, not a per-block table each.
+    let mut all = vec![0u32; probes.len() * width];
+    let mut cot = vec![(0.0, 0u64); frames];
+    for b in 0..blocks {
+        let in_block: Vec<usize> = (0..frames).filter(|&f| block_of(f) == b).collect();
+        let zero = || (vec![[0u32; 2]; probes.len()], Vec::new());
+        let (pairs, frame_cot) = in_block
+            .par_iter()
+            .try_fold(zero, |(mut acc, mut fc), &frame| -> Result<_, ShoreError> {
+                fc.push((
+                    frame,
+                    vote_frame(&probes, views, frame, sea_level_m, cos_max, &mut acc)?,
+                ));
+                Ok((acc, fc))
+            })
+            .try_reduce(zero, |(mut a, mut fa), (b, fb)| {
+                for (x, y) in a.iter_mut().zip(&b) {
+                    x[0] += y[0];
+                    x[1] += y[1];
                 }
-                let world = nalgebra::Vector3::new(p.x, p.y, sea_level_m);
-                if let Some((u, v, _)) = cam.project(&world, 0.0) {
-                    let inside = u32::from(mask.get(u, v));
-                    a[0] += inside;
-                    a[1] += 1;
-                    a[2 + 2 * b] += inside;
-                    a[3 + 2 * b] += 1;
-                    let rise = c.z - sea_level_m;
-                    if rise > 0.0 {
-                        cot_sum += len / rise;
-                        cot_n += 1;
-                    }
-                }
-            }
-            acc.cot[frame] = (cot_sum, cot_n);
-            Ok(acc)
-        })
-        .try_reduce(zero, |mut a, b| {
-            for (x, y) in a.votes.iter_mut().zip(&b.votes) {
-                *x += y;
-            }
-            // Each frame is in one accumulator only: the sums stay in frame order, so the
-            // result does not depend on how the frames were split between threads.
-            for (x, y) in a.cot.iter_mut().zip(&b.cot) {
-                x.0 += y.0;
-                x.1 += y.1;
-            }
-            Ok(a)
-        })?;
+                fa.extend(fb);
+                Ok((a, fa))
+            })?;
+        for (frame, c) in frame_cot {
+            cot[frame] = c;
+        }
+        for (v, p) in all.chunks_exact_mut(width).zip(&pairs) {
+            v[0] += p[0];
+            v[1] += p[1];
+            v[2 + 2 * b] = p[0];
+            v[3 + 2 * b] = p[1];
+        }
+    }
+    // Summed in frame order, so the result does not depend on how the frames were split.
+    let tally = Tally { votes: all, cot };
     let votes: Vec<&[u32]> = tally.votes.chunks_exact(width).collect();
 
     let mut data: Vec<f32> = (0..spec.len())
@@ -422,6 +403,48 @@ pub fn refine_shore(
             area_per_height_m2_per_m: perimeter_m * mean_cot,
         },
     ))
+}
+
+/// Votes `frame` on every probe that its camera sees from the sea side, into `acc` (island votes,
+/// votes); returns the sum of the votes' elevation cotangents and their number.
+fn vote_frame(
+    probes: &[Probe],
+    views: &ShoreViews<'_>,
+    frame: usize,
+    sea_level_m: f64,
+    cos_max: f64,
+    acc: &mut [[u32; 2]],
+) -> Result<(f64, u64), ShoreError> {
+    let mask = views
+        .masks
+        .mask(frame)
+        .map_err(|source| ShoreError::Mask { frame, source })?;
+    let cam = Camera {
+        intrinsics: views.cameras[frame]
+            .intrinsics
+            .scaled_to(mask.width(), mask.height()),
+        pose: views.cameras[frame].pose,
+    };
+    let c = cam.pose.centre;
+    let rise = c.z - sea_level_m;
+    let (mut cot_sum, mut cot_n) = (0.0, 0u64);
+    for (p, a) in probes.iter().zip(acc.iter_mut()) {
+        let (dx, dy) = (c.x - p.x, c.y - p.y);
+        let len = dx.hypot(dy);
+        if len <= 0.0 || (dx * p.normal[0] + dy * p.normal[1]) < cos_max * len {
+            continue;
+        }
+        let world = nalgebra::Vector3::new(p.x, p.y, sea_level_m);
+        if let Some((u, v, _)) = cam.project(&world, 0.0) {
+            a[0] += u32::from(mask.get(u, v));
+            a[1] += 1;
+            if rise > 0.0 {
+                cot_sum += len / rise;
+                cot_n += 1;
+            }
+        }
+    }
+    Ok((cot_sum, cot_n))
 }
 
 /// The votes of every probe, summed over frames.
