@@ -28,6 +28,31 @@ pub fn flag_hint(err: &anyhow::Error) -> Option<&'static str> {
     })
 }
 
+/// A configuration setting out of range as a usage error naming the command-line flag that sets
+/// it: the library names the setting ([`atoll::setting`]), the command line its flag.
+pub fn bad_setting(err: atoll::setting::ConfigError) -> UsageError {
+    use atoll::setting::Setting;
+    let flag = match err.setting {
+        Setting::DepthTolerance => "depth-tolerance",
+        Setting::MinDepth => "min-depth",
+        Setting::SlopeTolerance => "slope-tolerance",
+        Setting::MinFraction => "min-fraction",
+        Setting::ZBufferCell => "zbuffer-cell",
+        Setting::OutlierMads => "outlier-mads",
+        Setting::PointsPerCell => "points-per-cell",
+        Setting::RasterCell => "raster-cell",
+        Setting::MinIslandArea => "min-island-area",
+        Setting::Ruler => "ruler",
+        Setting::TraceRefinement => "trace-refinement",
+        Setting::ModelWidth => "width",
+        Setting::Threads => "threads",
+    };
+    UsageError(format!(
+        "--{flag} must be {}, got {}",
+        err.allowed, err.value
+    ))
+}
+
 /// Writes to stdout; a closed pipe (`| head`) is an error, not a panic.
 pub fn emit(text: &str) -> anyhow::Result<()> {
     use anyhow::Context;

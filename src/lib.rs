@@ -38,6 +38,7 @@ pub mod raster;
 pub mod reconstruct;
 pub mod remedy;
 pub mod segment;
+pub mod setting;
 pub mod shore;
 pub mod stage;
 pub mod synth;

@@ -156,17 +156,11 @@ pub struct MeasureOptions {
 }
 
 impl MeasureOptions {
-    /// The georeferencing configuration, or `None` with `--no-products`; checks its options.
+    /// The georeferencing configuration, or `None` with `--no-products`; checks its settings.
     pub fn to_georef_config(&self) -> Result<Option<GeorefConfig>, UsageError> {
         if self.no_products {
             return Ok(None);
         }
-        let check = |v: Option<f64>, name: &str| match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => Err(UsageError(format!(
-                "--{name} must be a positive number, got {x}"
-            ))),
-            _ => Ok(v),
-        };
         let crs = match self.crs.as_deref() {
             Some(code) => Some(
                 atoll::crs::Crs::parse_code(code)
@@ -177,7 +171,7 @@ impl MeasureOptions {
         };
         let mut cfg = GeorefConfig {
             crs,
-            raster_cell_size_m: check(self.raster_cell, "raster-cell")?,
+            raster_cell_size_m: self.raster_cell,
             outliers: if self.keep_outliers {
                 None
             } else {
@@ -185,21 +179,16 @@ impl MeasureOptions {
             },
             ..GeorefConfig::default()
         };
-        if let Some(a) = check(self.min_island_area, "min-island-area")? {
+        if let Some(a) = self.min_island_area {
             cfg.coastline.min_area_m2 = a;
         }
-        cfg.coastline.headline_ruler_m = check(self.ruler, "ruler")?;
+        cfg.coastline.headline_ruler_m = self.ruler;
         cfg.rings.enabled = !self.keep_all_rings;
-        if !(1..=8).contains(&self.trace_refinement) {
-            return Err(UsageError(format!(
-                "--trace-refinement must be between 1 and 8, got {}",
-                self.trace_refinement
-            )));
-        }
         cfg.trace_refinement = self.trace_refinement;
         if self.no_shore_refinement {
             cfg.shore = None;
         }
+        cfg.validate().map_err(super::bad_setting)?;
         Ok(Some(cfg))
     }
 
@@ -214,34 +203,13 @@ impl MeasureOptions {
 
     /// Checks the options and turns them into the measurement's configuration.
     pub fn to_config(&self) -> Result<MeasureConfig, UsageError> {
-        let non_negative = |v: f64, name: &str| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(v)
-            } else {
-                Err(UsageError(format!(
-                    "--{name} must be a non-negative number, got {v}"
-                )))
-            }
-        };
-        let depth_tolerance_m = non_negative(self.depth_tolerance, "depth-tolerance")?;
-        let min_depth_m = non_negative(self.min_depth, "min-depth")?;
-        let slope_tolerance = non_negative(self.slope_tolerance, "slope-tolerance")?;
-        if !(0.0..=1.0).contains(&self.min_fraction) {
-            return Err(UsageError(format!(
-                "--min-fraction must be in [0, 1], got {}",
-                self.min_fraction
-            )));
-        }
         let zbuffer = match self.zbuffer_cell.as_str() {
             "auto" => VoteConfig::default().zbuffer,
-            s => match s.parse::<u32>() {
-                Ok(px) if (1..=256).contains(&px) => ZBufferCell::Fixed(px),
-                _ => {
-                    return Err(UsageError(format!(
-                        "--zbuffer-cell must be auto or 1..256 pixels, got {s:?}"
-                    )))
-                }
-            },
+            s => ZBufferCell::Fixed(s.parse::<u32>().map_err(|_| {
+                UsageError(format!(
+                    "--zbuffer-cell must be auto or 1..256 pixels, got {s:?}"
+                ))
+            })?),
         };
         let rule = match self.rule {
             RuleArg::Paper => VoteRule::MinVotes {
@@ -257,30 +225,25 @@ impl MeasureOptions {
             ..AlignConfig::default()
         };
         if let Some(k) = self.outlier_mads {
-            align.outlier_mads = non_negative(k, "outlier-mads")?;
+            align.outlier_mads = k;
         }
         let mut area = AreaConfig {
             seed: self.seed,
             ..AreaConfig::default()
         };
         if let Some(n) = self.points_per_cell {
-            if !(n.is_finite() && n >= 1.0) {
-                return Err(UsageError(format!(
-                    "--points-per-cell must be at least 1, got {n}"
-                )));
-            }
             area.target_points_per_cell = n;
         }
         if let Some(n) = self.bootstrap {
             area.bootstrap_replicates = n;
         }
         let origin = self.origin.as_deref().map(parse_origin).transpose()?;
-        Ok(MeasureConfig {
+        let config = MeasureConfig {
             align,
             vote: VoteConfig {
-                min_depth_m,
-                depth_tolerance_m,
-                slope_tolerance,
+                min_depth_m: self.min_depth,
+                depth_tolerance_m: self.depth_tolerance,
+                slope_tolerance: self.slope_tolerance,
                 zbuffer,
                 rule,
             },
@@ -300,7 +263,9 @@ impl MeasureOptions {
                 ..DriftConfig::default()
             },
             ..MeasureConfig::default()
-        })
+        };
+        config.validate().map_err(super::bad_setting)?;
+        Ok(config)
     }
 }
 

@@ -104,7 +104,7 @@ impl ReconstructOptions {
     /// Checks the options and turns them into the library's configuration.
     pub fn run_config(&self) -> Result<ReconstructRunConfig, UsageError> {
         let (merge, cloud) = self.configs()?;
-        Ok(ReconstructRunConfig {
+        let config = ReconstructRunConfig {
             merge,
             cloud,
             model_width: self.width,
@@ -113,7 +113,9 @@ impl ReconstructOptions {
                 threads: self.threads,
             },
             chunk_clouds: self.chunk_clouds,
-        })
+        };
+        config.validate().map_err(super::bad_setting)?;
+        Ok(config)
     }
 
     fn configs(&self) -> Result<(MergeConfig, CloudConfig), UsageError> {
@@ -131,15 +133,6 @@ impl ReconstructOptions {
         let bad = |e: atoll::reconstruct::MergeError| UsageError(e.to_string());
         merge.validate().map_err(bad)?;
         cloud.validate().map_err(bad)?;
-        if self.width < 14 || self.width % 14 != 0 || self.width > 8190 {
-            return Err(UsageError(format!(
-                "--width must be a multiple of 14 pixels between 14 and 8190, got {}",
-                self.width
-            )));
-        }
-        if self.threads == Some(0) {
-            return Err(UsageError("--threads must be at least 1".to_string()));
-        }
         Ok((merge, cloud))
     }
 }

@@ -100,9 +100,6 @@ impl SegmentOptions {
             threshold_logit: self.threshold,
         };
         cfg.validate().map_err(|e| UsageError(e.to_string()))?;
-        if self.threads == Some(0) {
-            return Err(UsageError("--threads must be at least 1".to_string()));
-        }
         Ok(cfg)
     }
 }
@@ -134,6 +131,7 @@ pub fn segment_to(
         device: options.device.device(),
         threads: options.threads,
     };
+    session.validate().map_err(super::bad_setting)?;
     Ok(ui.with_progress("segmenting", |progress| {
         segment_folder(frames, model_path, out, &cfg, &session, progress)
     })?)
