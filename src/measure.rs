@@ -25,11 +25,10 @@ use crate::interval::{combine, scale_jackknife, AreaInterval, IntervalConfig, In
 use crate::mask::Mask;
 use crate::stage::Stage;
 use crate::vote::{
-    vote_frames, FrameStats, FramesError, FramesVote, FramesVoteConfig, VoteConfig, VoteCounts,
-    VoteError, VoteRule,
+    vote_frames_in_place, FrameStats, FramesError, FramesVote, FramesVoteConfig, VoteConfig,
+    VoteCounts, VoteError, VoteRule,
 };
 use nalgebra::Vector3;
-use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -301,7 +300,8 @@ pub type Progress<'a> = &'a (dyn Fn(Stage, u64, u64) + Sync);
 /// Measures the island.
 ///
 /// `tracked` are the real cameras in frame order, `poses` and `cloud` the reconstruction in its
-/// own similarity frame, `intrinsics` the reconstruction's own per-frame `[fx, fy, cx, cy]` when
+/// own similarity frame (the cloud is taken by value and aligned in place: it becomes
+/// `Measurement::aligned_cloud`, so a large cloud is held once), `intrinsics` the reconstruction's own per-frame `[fx, fy, cx, cy]` when
 /// it has them (for the field-of-view check), `masks` one per frame. Distances in the result are
 /// metres in local ENU at `Measurement::origin` (WGS 84).
 ///
@@ -310,7 +310,7 @@ pub fn measure(
     tracked: &[TrackedCamera],
     poses: &[Pose],
     intrinsics: Option<&[[f64; 4]]>,
-    cloud: &PointCloud,
+    cloud: PointCloud,
     masks: &dyn MaskSource,
     config: &MeasureConfig,
     progress: Progress<'_>,
@@ -363,14 +363,8 @@ pub fn measure(
             &config.consistency,
         )?
     };
-    let mut aligned_cloud = PointCloud {
-        positions: cloud
-            .positions
-            .par_iter()
-            .map(|p| sim.apply_f32(p))
-            .collect(),
-        colors: cloud.colors.clone(),
-    };
+    let mut aligned_cloud = cloud;
+    sim.apply_f32_in_place(&mut aligned_cloud.positions);
     let drift = correct_drift(
         &mut aligned_cloud.positions,
         &aligned_poses,
@@ -410,8 +404,8 @@ pub fn measure(
         };
         Ok((camera, mask))
     };
-    let voted = vote_frames(
-        &aligned_cloud.positions,
+    let voted = vote_frames_in_place(
+        &mut aligned_cloud.positions,
         tracked.len(),
         &configs,
         &config.frames,
@@ -466,12 +460,15 @@ pub fn measure(
             .map(|(p, _)| [f64::from(p[0]), f64::from(p[1])])
             .collect()
     };
-    let island_xy = xy(&island);
+    // One island's coordinates alive at a time (16 bytes an island point each).
     let paper_xy = xy(&island_paper);
     let paper = paper_area(&paper_xy, &config.paper_area)?;
+    drop(paper_xy);
+    let island_xy = xy(&island);
     let robust = robust_area(&island_xy, &config.area)?;
     let paper_grid_on_robust_votes =
         paper_area_with_spacing(&island_xy, Some(robust.mean_spacing_m), &config.paper_area).ok();
+    drop(island_xy);
     let rule_areas_m2 = rule_bounds(&config.vote.rule, config.interval.rule_margin).map(|rule| {
         let quick = AreaConfig {
             bootstrap_replicates: 0,

@@ -227,7 +227,7 @@ pub fn measure_scene(
         &tracked,
         &reconstruction.poses,
         reconstruction.intrinsics.as_deref(),
-        &reconstruction.cloud,
+        reconstruction.cloud,
         &masks_source,
         &config.measure,
         &progress,
