@@ -34,7 +34,10 @@ mod pass2;
 mod tests;
 mod zbuffer;
 
-pub use frames::{vote_frames, FramesError, FramesVote, FramesVoteConfig, MAX_FRAMES, MAX_SIDE_PX};
+pub use frames::{
+    vote_frames, vote_frames_in_place, FramesError, FramesVote, FramesVoteConfig, MAX_FRAMES,
+    MAX_SIDE_PX,
+};
 
 use crate::camera::{Camera, Intrinsics};
 use crate::mask::Mask;

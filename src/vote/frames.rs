@@ -15,7 +15,7 @@
 //! docs/performance.md.
 
 use super::blocks::{decide, DepthGroups, MaskTiles, Reach, HIDDEN, SUB};
-use super::order::spatial_order;
+use super::order::{gather_in_place, scatter_in_place, vote_order};
 use super::pass2::{pass2, BitMask, Test, OUTSIDE};
 use super::zbuffer::{Projector, Run, ZBuffer};
 use super::{cell_side_px, visibility_growth, FrameStats, VoteConfig, VoteCounts, VoteError};
@@ -50,9 +50,6 @@ pub struct FramesVoteConfig {
     /// summaries cost more than the blocks they decide save (docs/performance.md).
     pub block_decisions: bool,
 }
-
-/// Clouds smaller than this are voted in their own order: sorting would cost more than it saves.
-const SORT_MIN_POINTS: usize = 1 << 16;
 
 impl Default for FramesVoteConfig {
     fn default() -> FramesVoteConfig {
@@ -168,6 +165,83 @@ where
     E: std::error::Error + Send + 'static,
     F: Fn(usize) -> Result<(Camera, Mask), E> + Sync,
 {
+    validate(frames, configs)?;
+    let order = vote_order(points, tuning.spatial_order);
+    let sorted: Option<Vec<[f32; 3]>> = order
+        .as_ref()
+        .map(|o| o.par_iter().map(|&i| points[i as usize]).collect());
+    let points = sorted.as_deref().unwrap_or(points);
+    vote_ordered(
+        points,
+        order.as_deref(),
+        frames,
+        configs,
+        tuning,
+        load,
+        progress,
+    )
+}
+
+/// [`vote_frames`] without a sorted copy of the cloud (12 bytes a point less at the peak):
+/// the points are put in spatial order in place while they are voted, and back in their own
+/// order, bit for bit, before it returns (also on error). The counts are the same.
+///
+/// ```
+/// use atoll::camera::{Camera, Intrinsics, Pose};
+/// use atoll::mask::Mask;
+/// use atoll::vote::{vote_frames, vote_frames_in_place, FramesVoteConfig, VoteConfig};
+/// use nalgebra::{Matrix3, Vector3};
+/// let camera = Camera {
+///     intrinsics: Intrinsics::from_vertical_fov(60.0, 64, 48),
+///     pose: Pose { rotation: Matrix3::identity(), centre: Vector3::zeros() },
+/// };
+/// let mut points = vec![[0.0, 0.0, 10.0], [0.0, 0.0, 40.0], [3.0, 0.0, 12.0]]; // ENU metres
+/// let load = |_: usize| -> Result<(Camera, Mask), std::io::Error> {
+///     Ok((camera, Mask::new(64, 48, vec![true; 64 * 48]).unwrap()))
+/// };
+/// let (configs, tuning) = ([VoteConfig::default()], FramesVoteConfig::default());
+/// let copied = vote_frames(&points, 4, &configs, &tuning, load, &|_| {}).unwrap();
+/// let before = points.clone();
+/// let in_place = vote_frames_in_place(&mut points, 4, &configs, &tuning, load, &|_| {});
+/// assert_eq!((in_place.unwrap(), points), (copied, before));
+/// ```
+pub fn vote_frames_in_place<E, F>(
+    points: &mut [[f32; 3]],
+    frames: usize,
+    configs: &[VoteConfig],
+    tuning: &FramesVoteConfig,
+    load: F,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<FramesVote>, FramesError<E>>
+where
+    E: std::error::Error + Send + 'static,
+    F: Fn(usize) -> Result<(Camera, Mask), E> + Sync,
+{
+    validate(frames, configs)?;
+    let order = vote_order(points, tuning.spatial_order);
+    if let Some(o) = &order {
+        gather_in_place(points, o);
+    }
+    let voted = vote_ordered(
+        points,
+        order.as_deref(),
+        frames,
+        configs,
+        tuning,
+        load,
+        progress,
+    );
+    if let Some(o) = &order {
+        scatter_in_place(points, o);
+    }
+    voted
+}
+
+/// Refuses configurations that cannot be voted together, and too many frames.
+fn validate<E: std::error::Error + 'static>(
+    frames: usize,
+    configs: &[VoteConfig],
+) -> Result<(), FramesError<E>> {
     let invalid = |reason: String| FramesError::Vote {
         frame: 0,
         source: VoteError::InvalidConfig { reason },
@@ -189,16 +263,25 @@ where
             "configurations voted together must share min_depth_m".to_string(),
         ));
     }
+    Ok(())
+}
+
+/// Votes `points`, which are the cloud's points in `order` (`points[j]` is the cloud's point
+/// `order[j]`; `None`: the cloud's own order); the counts come back in the cloud's order.
+fn vote_ordered<E, F>(
+    points: &[[f32; 3]],
+    order: Option<&[u32]>,
+    frames: usize,
+    configs: &[VoteConfig],
+    tuning: &FramesVoteConfig,
+    load: F,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<FramesVote>, FramesError<E>>
+where
+    E: std::error::Error + Send + 'static,
+    F: Fn(usize) -> Result<(Camera, Mask), E> + Sync,
+{
     let n = points.len();
-    let order = if tuning.spatial_order && n >= SORT_MIN_POINTS {
-        spatial_order(points)
-    } else {
-        None
-    };
-    let sorted: Option<Vec<[f32; 3]>> = order
-        .as_ref()
-        .map(|o| o.par_iter().map(|&i| points[i as usize]).collect());
-    let points = sorted.as_deref().unwrap_or(points);
     let boxes = block_boxes(points);
     let workers = tuning.workers_for(n, frames, configs.len());
     let next = AtomicUsize::new(0);
@@ -248,43 +331,36 @@ where
     if let Some(err) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
         return Err(err);
     }
-    let workers = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    let mut workers = results.into_inner().unwrap_or_else(|e| e.into_inner());
     let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
-    // Position in the sorted list of each original point.
-    let rank: Option<Vec<u32>> = order.map(|o| {
-        let mut rank = vec![0u32; o.len()];
-        for (j, &i) in o.iter().enumerate() {
-            rank[i as usize] = j as u32;
-        }
-        rank
-    });
     Ok(stats
         .into_iter()
         .enumerate()
-        .map(|(c, frame_stats)| {
-            let counts = sum_counts(&workers, c, n);
-            let counts = match &rank {
-                Some(rank) => {
-                    let back = |v: &[u16]| rank.par_iter().map(|&j| v[j as usize]).collect();
-                    VoteCounts::from_parts(back(&counts.votes), back(&counts.visible))
-                }
-                None => counts,
-            };
-            FramesVote {
-                counts,
-                frame_stats,
-            }
+        .map(|(c, frame_stats)| FramesVote {
+            counts: sum_counts(&mut workers, c, order, n),
+            frame_stats,
         })
         .collect())
 }
 
-/// Saturating sum of configuration `c`'s packed counters over the workers.
-fn sum_counts(workers: &[Worker], c: usize, n: usize) -> VoteCounts {
+/// Saturating sum of configuration `c`'s packed counters over the workers, in the cloud's
+/// order (`order` as in [`vote_ordered`]); the workers' counters of `c` are freed on the way.
+fn sum_counts(workers: &mut [Worker], c: usize, order: Option<&[u32]>, n: usize) -> VoteCounts {
     let mut votes = vec![0u16; n];
     let mut visible = vec![0u16; n];
     for w in workers {
-        if let Some(packed) = w.counters.get(c) {
-            add_packed(&mut votes, &mut visible, packed);
+        let Some(packed) = w.counters.get_mut(c).map(std::mem::take) else {
+            continue;
+        };
+        match order {
+            None => add_packed(&mut votes, &mut visible, &packed),
+            Some(order) => {
+                for (&i, &p) in order.iter().zip(&packed) {
+                    let i = i as usize;
+                    visible[i] = visible[i].saturating_add((p & 0xffff) as u16);
+                    votes[i] = votes[i].saturating_add((p >> 16) as u16);
+                }
+            }
         }
     }
     VoteCounts::from_parts(votes, visible)

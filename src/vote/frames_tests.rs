@@ -61,6 +61,22 @@ fn matches_adding_frames_one_by_one() {
                 );
                 assert_eq!(&got.frame_stats, stats);
             }
+            // In place: the same counts, and the cloud back in its own order bit for bit.
+            let mut moved = points.clone();
+            let in_place = vote_frames_in_place(
+                &mut moved,
+                views.len(),
+                &configs[..k],
+                &tuning,
+                load,
+                &|_| {},
+            )
+            .unwrap();
+            assert_eq!(in_place, out, "in place, {workers} workers");
+            assert!(moved
+                .iter()
+                .zip(&points)
+                .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits)));
         }
     }
 }
