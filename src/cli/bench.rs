@@ -1,9 +1,10 @@
 //! `atoll bench`: times the whole pipeline, stage by stage, on generated large scenes.
 //!
 //! A scene of exactly N points is made once with the synthetic generator (a GES-like orbit of
-//! F full-HD frames around an island outline, a Pi-Long-like cloud thinned to N points, one
-//! mask per frame) and cached in the work folder; then `atoll run`'s own code measures it while
-//! a [`StageClock`] records wall time and peak resident memory per stage: read, align, vote,
+//! F full-HD frames around an island outline, a Pi-Long-like cloud thinned to N points, or
+//! above what the generator makes densified to N with jittered copies, one mask per frame)
+//! and cached in the work folder; then `atoll run`'s own code measures it while a
+//! [`StageClock`] records wall time and peak resident memory per stage: read, align, vote,
 //! grid, contour, products. Several sizes (`--points 1M,3M,10M`) show how the cost grows.
 
 use super::measure::{measure_to, MeasureOptions};
@@ -16,7 +17,7 @@ use atoll::io::output::StagedFolder;
 use atoll::io::{pilong, ply};
 use atoll::pipeline::ScenePaths;
 use atoll::synth::{model_height, write_scene, SynthConfig};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -173,12 +174,7 @@ fn ensure_scene(args: &BenchArgs, n: u64, ui: &Ui) -> Result<PathBuf> {
     ));
     let t = Instant::now();
     write_scene(&outline, &cfg, partial, None, &|_, _, _| {}).context("making the bench scene")?;
-    let kept = thin_to(partial, n)?;
-    if kept < n {
-        ui.say(&format!(
-            "note: the generator gave {kept} points, fewer than the {n} asked for"
-        ));
-    }
+    let kept = resize_to(partial, n)?;
     let marker = serde_json::json!({"points": kept, "frames": args.frames,
         "size": [args.size.0, args.size.1], "seconds": t.elapsed().as_secs_f64()});
     std::fs::write(partial.join("bench-scene.json"), marker.to_string())
@@ -189,30 +185,67 @@ fn ensure_scene(args: &BenchArgs, n: u64, ui: &Ui) -> Result<PathBuf> {
     Ok(dir)
 }
 
-/// Thins the scene's cloud to exactly `n` points (a seeded uniform subset, in cloud order),
-/// returning the count written.
-fn thin_to(scene: &Path, n: u64) -> Result<u64> {
+/// Brings the scene's cloud to exactly `n` points, returning the count written: a seeded
+/// uniform subset (in cloud order) when the generator gave more; when it gave fewer (it makes
+/// about 15 M points at most), each point followed by copies of itself moved by a seeded jitter
+/// of at most half the cloud's mean spacing on each axis, the extra copies spread evenly over
+/// the cloud. The file is written streaming: a 100 M-point cloud needs only the generator's
+/// own cloud in memory.
+fn resize_to(scene: &Path, n: u64) -> Result<u64> {
     let path = scene.join("reconstruction").join(pilong::CLOUD_FILE);
     let cloud = ply::read_ply_file(&path)?;
     let len = cloud.positions.len();
-    let n = usize::try_from(n).unwrap_or(usize::MAX);
-    if len <= n {
+    if len == 0 || len as u64 == n {
         return Ok(len as u64);
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0xbe7c);
-    let mut keep = rand::seq::index::sample(&mut rng, len, n).into_vec();
-    keep.sort_unstable();
-    let thinned = atoll::cloud::PointCloud {
-        positions: keep.iter().map(|&i| cloud.positions[i]).collect(),
-        colors: cloud
-            .colors
-            .as_ref()
-            .map(|c| keep.iter().map(|&i| c[i]).collect()),
-    };
+    let colour = |i: usize| cloud.colors.as_ref().map(|c| c[i]);
     let file = std::fs::File::create(&path).with_context(|| format!("{}", path.display()))?;
-    ply::write_ply(std::io::BufWriter::new(file), &thinned)
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(n as u64)
+    let w = std::io::BufWriter::with_capacity(1 << 20, file);
+    let has_colours = cloud.colors.is_some();
+    let written = if len as u64 > n {
+        // n < len, so it fits a usize.
+        let mut keep = rand::seq::index::sample(&mut rng, len, n as usize).into_vec();
+        keep.sort_unstable();
+        let points = keep.iter().map(|&i| (cloud.positions[i], colour(i)));
+        ply::write_ply_points(w, n, has_colours, points)
+    } else {
+        let jitter = mean_spacing(&cloud.positions) / 2.0;
+        let (each, extra) = (n / len as u64, n % len as u64);
+        let copies = move |i: u64| {
+            let len = len as u64;
+            each + u64::from((i + 1) * extra / len > i * extra / len)
+        };
+        let points = (0..len).flat_map(|i| {
+            let (p, c) = (cloud.positions[i], colour(i));
+            (0..copies(i as u64)).map(move |k| (k, p, c))
+        });
+        let points = points.map(|(k, p, c)| {
+            if k == 0 {
+                return (p, c);
+            }
+            (p.map(|v| v + rng.gen_range(-jitter..=jitter)), c)
+        });
+        ply::write_ply_points(w, n, has_colours, points)
+    };
+    written.with_context(|| format!("writing {}", path.display()))?;
+    Ok(n)
+}
+
+/// Mean spacing of a surface cloud: the square root of the area of its bounding box's two
+/// largest sides over the number of points (cloud units).
+fn mean_spacing(points: &[[f32; 3]]) -> f32 {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let mut sides: Vec<f64> = (0..3).map(|k| f64::from(hi[k] - lo[k]).max(0.0)).collect();
+    sides.sort_by(f64::total_cmp);
+    ((sides[1] * sides[2]) / points.len().max(1) as f64).sqrt() as f32
 }
 
 fn read_point_count(scene: &Path) -> Result<u64> {

@@ -11,14 +11,16 @@
 //! `uchar red, green, blue` when the cloud has colours.
 
 use std::fs::File;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 use crate::cloud::PointCloud;
 use crate::io::InputError;
 
 mod general;
+mod write;
 use general::{read_vertices_general, skip_element};
+pub use write::{write_ply, write_ply_points};
 
 /// Longest header accepted, bytes: a header is text of a few hundred bytes, so anything longer
 /// is a binary file without `end_header`.
@@ -738,60 +740,6 @@ fn read_vertices_fixed<R: BufRead>(
         let c = rgb.map(|c| c.map(|k| k.1.to_color(get(rec, k))));
         sink.push(p, c)
     })
-}
-
-/// Writes `cloud` as binary little endian PLY: `float x, y, z`, plus `uchar red, green, blue`
-/// when it has colours (Pi-Long's layout). The same cloud always gives the same bytes.
-/// Fails with `InvalidInput` when the colours do not match the positions in number.
-///
-/// ```
-/// use atoll::cloud::PointCloud;
-/// use atoll::io::ply::{read_ply, write_ply};
-/// let cloud = PointCloud { positions: vec![[0.5, -1.0, 2.0]], colors: None };
-/// let mut bytes = Vec::new();
-/// write_ply(&mut bytes, &cloud).unwrap();
-/// assert!(bytes.starts_with(b"ply\nformat binary_little_endian 1.0\n"));
-/// assert_eq!(read_ply(&bytes[..]).unwrap(), cloud);
-/// ```
-pub fn write_ply<W: Write>(mut w: W, cloud: &PointCloud) -> std::io::Result<()> {
-    let colors = match &cloud.colors {
-        Some(c) if c.len() != cloud.positions.len() => {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidInput,
-                format!(
-                    "cloud has {} colours for {} points",
-                    c.len(),
-                    cloud.positions.len()
-                ),
-            ))
-        }
-        c => c.as_deref(),
-    };
-    let mut header = format!(
-        "ply\nformat binary_little_endian 1.0\nelement vertex {}\n\
-         property float x\nproperty float y\nproperty float z\n",
-        cloud.positions.len()
-    );
-    if colors.is_some() {
-        header.push_str("property uchar red\nproperty uchar green\nproperty uchar blue\n");
-    }
-    header.push_str("end_header\n");
-    w.write_all(header.as_bytes())?;
-    const CHUNK: usize = 1 << 16;
-    let mut buf = Vec::with_capacity(CHUNK * 15);
-    for (i, chunk) in cloud.positions.chunks(CHUNK).enumerate() {
-        buf.clear();
-        for (j, p) in chunk.iter().enumerate() {
-            for v in p {
-                buf.extend_from_slice(&v.to_le_bytes());
-            }
-            if let Some(c) = colors.and_then(|c| c.get(i * CHUNK + j)) {
-                buf.extend_from_slice(c);
-            }
-        }
-        w.write_all(&buf)?;
-    }
-    w.flush()
 }
 
 #[cfg(test)]
