@@ -209,45 +209,46 @@ pub fn build_rasters(
         .collect::<Result<_, RastersError>>()?;
     let footprint = footprint::rasterize(&coast_xy, grid);
 
-    // Counting sort of the points inside the footprint by cell.
-    let cell_of_point: Vec<Option<usize>> = points_xy
-        .iter()
-        .map(|p| {
-            grid.cell_of(p[0], p[1])
-                .map(|(c, r)| grid.index(c, r))
-                .filter(|&i| footprint.data.get(i) == Some(&1))
-        })
-        .collect();
+    // Counting sort of the points inside the footprint by cell, heights and colours alongside
+    // (the cell of a point is worked out twice rather than stored: no array a point).
+    let inside_cell = |p: &[f64; 3]| {
+        grid.cell_of(p[0], p[1])
+            .map(|(c, r)| grid.index(c, r))
+            .filter(|&i| footprint.data.get(i) == Some(&1))
+    };
     let mut start = vec![0usize; grid.len() + 1];
-    for i in cell_of_point.iter().flatten() {
+    for i in points_xy.iter().filter_map(inside_cell) {
         start[i + 1] += 1;
     }
     for i in 0..grid.len() {
         start[i + 1] += start[i];
     }
-    let mut fill_at = start.clone();
-    let mut z_sorted = vec![0.0f64; start[grid.len()]];
-    let mut color_sum = colors.map(|_| vec![[0u64; 3]; grid.len()]);
-    for (k, cell) in cell_of_point.iter().enumerate() {
-        let Some(i) = *cell else { continue };
-        z_sorted[fill_at[i]] = points_xy[k][2];
-        fill_at[i] += 1;
-        if let (Some(sum), Some(c)) = (color_sum.as_mut(), colors.and_then(|c| c.get(k))) {
-            for ch in 0..3 {
-                sum[i][ch] += u64::from(c[ch]);
-            }
+    let inside = start[grid.len()];
+    let mut z_sorted = vec![0.0f64; inside];
+    let mut c_sorted = colors.map(|_| vec![[0u8; 3]; inside]);
+    // `start[i]` is cell i's write cursor; once filled it is where cell i ends, which is
+    // where cell i + 1 begins.
+    for (k, p) in points_xy.iter().enumerate() {
+        let Some(i) = inside_cell(p) else { continue };
+        let at = start[i];
+        z_sorted[at] = p[2];
+        if let (Some(sorted), Some(c)) = (c_sorted.as_mut(), colors.and_then(|c| c.get(k))) {
+            sorted[at] = *c;
         }
+        start[i] += 1;
     }
+    let cell_range = |i: usize| if i == 0 { 0 } else { start[i - 1] }..start[i];
 
     let mut height = Raster::filled(grid, f32::NAN);
-    let mut ortho = color_sum.as_ref().map(|_| Raster::filled(grid, [0u8; 3]));
+    let mut ortho = c_sorted.as_ref().map(|_| Raster::filled(grid, [0u8; 3]));
     let mut known: Vec<(usize, f64, [f64; 3])> = Vec::new();
     let mut gaps: Vec<usize> = Vec::new();
     for i in 0..grid.len() {
         if footprint.data[i] != 1 {
             continue;
         }
-        let zs = &mut z_sorted[start[i]..start[i + 1]];
+        let range = cell_range(i);
+        let zs = &mut z_sorted[range.clone()];
         let n = zs.len();
         if n == 0 {
             gaps.push(i);
@@ -256,9 +257,15 @@ pub fn build_rasters(
         let h = median(zs);
         height.data[i] = h as f32;
         let mut c = [0.0; 3];
-        if let (Some(sum), Some(o)) = (color_sum.as_ref(), ortho.as_mut()) {
+        if let (Some(sorted), Some(o)) = (c_sorted.as_ref(), ortho.as_mut()) {
+            let mut sum = [0u64; 3];
+            for rgb in &sorted[range] {
+                for ch in 0..3 {
+                    sum[ch] += u64::from(rgb[ch]);
+                }
+            }
             for ch in 0..3 {
-                c[ch] = sum[i][ch] as f64 / n as f64;
+                c[ch] = sum[ch] as f64 / n as f64;
             }
             o.data[i] = c.map(to_u8);
         }
