@@ -15,7 +15,7 @@
 //! docs/performance.md.
 
 use super::blocks::{decide, DepthGroups, MaskTiles, Reach, HIDDEN, SUB};
-use super::order::{gather_in_place, scatter_in_place, vote_order};
+use super::order::vote_order;
 use super::pass2::{pass2, BitMask, Test, OUTSIDE};
 use super::zbuffer::{Projector, Run, ZBuffer};
 use super::{cell_side_px, visibility_growth, FrameStats, VoteConfig, VoteCounts, VoteError};
@@ -182,31 +182,13 @@ where
     )
 }
 
-/// [`vote_frames`] without a sorted copy of the cloud (12 bytes a point less at the peak):
-/// the points are put in spatial order in place while they are voted, and back in their own
-/// order, bit for bit, before it returns (also on error). The counts are the same.
-///
-/// ```
-/// use atoll::camera::{Camera, Intrinsics, Pose};
-/// use atoll::mask::Mask;
-/// use atoll::vote::{vote_frames, vote_frames_in_place, FramesVoteConfig, VoteConfig};
-/// use nalgebra::{Matrix3, Vector3};
-/// let camera = Camera {
-///     intrinsics: Intrinsics::from_vertical_fov(60.0, 64, 48),
-///     pose: Pose { rotation: Matrix3::identity(), centre: Vector3::zeros() },
-/// };
-/// let mut points = vec![[0.0, 0.0, 10.0], [0.0, 0.0, 40.0], [3.0, 0.0, 12.0]]; // ENU metres
-/// let load = |_: usize| -> Result<(Camera, Mask), std::io::Error> {
-///     Ok((camera, Mask::new(64, 48, vec![true; 64 * 48]).unwrap()))
-/// };
-/// let (configs, tuning) = ([VoteConfig::default()], FramesVoteConfig::default());
-/// let copied = vote_frames(&points, 4, &configs, &tuning, load, &|_| {}).unwrap();
-/// let before = points.clone();
-/// let in_place = vote_frames_in_place(&mut points, 4, &configs, &tuning, load, &|_| {});
-/// assert_eq!((in_place.unwrap(), points), (copied, before));
-/// ```
+/// [`vote_frames`] holding one copy of the cloud while it votes (12 bytes a point less at the
+/// peak): the points are put in spatial order in a new vector and the cloud's own is freed;
+/// once the counts are in, the points go back to their own order, bit for bit, in `points`
+/// (also on error). Points, cameras and counts as in [`vote_frames`] (local ENU metres); the
+/// counts are the same (`frames_tests::matches_adding_frames_one_by_one` checks both).
 pub fn vote_frames_in_place<E, F>(
-    points: &mut [[f32; 3]],
+    points: &mut Vec<[f32; 3]>,
     frames: usize,
     configs: &[VoteConfig],
     tuning: &FramesVoteConfig,
@@ -218,22 +200,29 @@ where
     F: Fn(usize) -> Result<(Camera, Mask), E> + Sync,
 {
     validate(frames, configs)?;
-    let order = vote_order(points, tuning.spatial_order);
-    if let Some(o) = &order {
-        gather_in_place(points, o);
-    }
+    let Some(order) = vote_order(points, tuning.spatial_order) else {
+        return vote_ordered(points, None, frames, configs, tuning, load, progress);
+    };
+    // Sorted while the cloud's own order is still there (both copies held only here and at
+    // the end, when no worker's scratch is).
+    let sorted: Vec<[f32; 3]> = order.par_iter().map(|&i| points[i as usize]).collect();
+    *points = Vec::new();
     let voted = vote_ordered(
-        points,
-        order.as_deref(),
+        &sorted,
+        Some(&order),
         frames,
         configs,
         tuning,
         load,
         progress,
     );
-    if let Some(o) = &order {
-        scatter_in_place(points, o);
+    // Independent stores, so this is about as fast as the gather above (a cycle-following
+    // permutation in place took 30 times longer: docs/performance.md).
+    let mut own = vec![[0.0f32; 3]; sorted.len()];
+    for (&i, p) in order.iter().zip(&sorted) {
+        own[i as usize] = *p;
     }
+    *points = own;
     voted
 }
 

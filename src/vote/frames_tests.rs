@@ -117,6 +117,27 @@ fn reports_the_lowest_failing_frame() {
 }
 
 #[test]
+fn in_place_gives_the_cloud_back_on_error() {
+    // Over SORT_MIN_POINTS points, so that the cloud is sorted and restored.
+    let (points, views) = scene(23, 70_000, 5);
+    let load = |i: usize| -> Result<(Camera, Mask), std::io::Error> {
+        if i == 3 {
+            Err(std::io::Error::other("mask 3 is broken"))
+        } else {
+            Ok(views[i].clone())
+        }
+    };
+    let mut moved = points.clone();
+    let cfg = [VoteConfig::default()];
+    let tuning = FramesVoteConfig::default();
+    let err = vote_frames_in_place(&mut moved, views.len(), &cfg, &tuning, load, &|_| {});
+    assert!(matches!(err, Err(FramesError::Load { frame: 3, .. })));
+    let bits =
+        |v: &[[f32; 3]]| -> Vec<[u32; 3]> { v.iter().map(|p| p.map(f32::to_bits)).collect() };
+    assert_eq!(bits(&moved), bits(&points));
+}
+
+#[test]
 fn refuses_inconsistent_configurations() {
     let (points, views) = scene(23, 100, 2);
     let load = |i: usize| -> Result<(Camera, Mask), std::io::Error> { Ok(views[i].clone()) };

@@ -81,72 +81,6 @@ pub(crate) fn spatial_order(points: &[[f32; 3]]) -> Option<Vec<u32>> {
     Some(sorted.into_iter().map(|k| k as u32).collect())
 }
 
-/// Puts `data` in `order` in place: afterwards `data[j]` is what `data[order[j] as usize]`
-/// was. `order` must be a permutation of `0..data.len()`. The only scratch is one bit an
-/// element, so a cloud is sorted without a second copy of it.
-pub(crate) fn gather_in_place<T: Copy>(data: &mut [T], order: &[u32]) {
-    debug_assert_eq!(data.len(), order.len());
-    let mut done = Visited::new(data.len());
-    for start in 0..data.len() {
-        if done.get(start) {
-            continue;
-        }
-        let first = data[start];
-        let mut k = start;
-        loop {
-            done.set(k);
-            let from = order[k] as usize;
-            if from == start {
-                data[k] = first;
-                break;
-            }
-            data[k] = data[from];
-            k = from;
-        }
-    }
-}
-
-/// Undoes [`gather_in_place`] with the same `order`: afterwards `data[order[j] as usize]` is
-/// what `data[j]` was.
-pub(crate) fn scatter_in_place<T: Copy>(data: &mut [T], order: &[u32]) {
-    debug_assert_eq!(data.len(), order.len());
-    let mut done = Visited::new(data.len());
-    for start in 0..data.len() {
-        if done.get(start) {
-            continue;
-        }
-        let mut carry = data[start];
-        let mut k = start;
-        loop {
-            done.set(k);
-            let to = order[k] as usize;
-            if to == start {
-                data[start] = carry;
-                break;
-            }
-            std::mem::swap(&mut carry, &mut data[to]);
-            k = to;
-        }
-    }
-}
-
-/// One bit per element.
-struct Visited(Vec<u64>);
-
-impl Visited {
-    fn new(n: usize) -> Visited {
-        Visited(vec![0; n.div_ceil(64)])
-    }
-
-    fn get(&self, i: usize) -> bool {
-        self.0[i / 64] >> (i % 64) & 1 == 1
-    }
-
-    fn set(&mut self, i: usize) {
-        self.0[i / 64] |= 1 << (i % 64);
-    }
-}
-
 /// Stable LSD radix sort of `code << 32 | index` keys by their 2·[`AXIS_BITS`]-bit code, in
 /// two passes of one axis width each. Written here because a comparison sort of 10 M keys took
 /// 6.5 G instructions (callgrind), a third of the whole run; this takes about 20 a key.
@@ -196,24 +130,6 @@ mod tests {
         let mut expected = keys.clone();
         expected.sort_by_key(|k| k >> 32); // stable: ties keep index order
         assert_eq!(radix_sort_by_code(keys), expected);
-    }
-
-    #[test]
-    fn permutes_in_place_and_back() {
-        use rand::seq::SliceRandom;
-        use rand::SeedableRng;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        for n in [0usize, 1, 2, 3, 64, 65, 1000] {
-            let mut order: Vec<u32> = (0..n as u32).collect();
-            order.shuffle(&mut rng);
-            let original: Vec<[f32; 3]> = (0..n).map(|i| [i as f32, -(i as f32), 0.5]).collect();
-            let gathered: Vec<[f32; 3]> = order.iter().map(|&i| original[i as usize]).collect();
-            let mut data = original.clone();
-            gather_in_place(&mut data, &order);
-            assert_eq!(data, gathered, "{n} points");
-            scatter_in_place(&mut data, &order);
-            assert_eq!(data, original, "{n} points");
-        }
     }
 
     #[test]
