@@ -15,7 +15,7 @@
 //! docs/performance.md.
 
 use super::blocks::{decide, DepthGroups, MaskTiles, Reach, HIDDEN, SUB};
-use super::order::vote_order;
+use super::order::{restore_order, vote_order};
 use super::pass2::{pass2, BitMask, Test, OUTSIDE};
 use super::zbuffer::{Projector, Run, ZBuffer};
 use super::{cell_side_px, visibility_growth, FrameStats, VoteConfig, VoteCounts, VoteError};
@@ -185,7 +185,7 @@ where
 /// [`vote_frames`] holding one copy of the cloud while it votes (12 bytes a point less at the
 /// peak): the points are put in spatial order in a new vector and the cloud's own is freed;
 /// once the counts are in, the points go back to their own order, bit for bit, in `points`
-/// (also on error). Points, cameras and counts as in [`vote_frames`] (local ENU metres); the
+/// (also on error), with half a copy of scratch. Points, cameras and counts as in [`vote_frames`] (local ENU metres); the
 /// counts are the same (`frames_tests::matches_adding_frames_one_by_one` checks both).
 pub fn vote_frames_in_place<E, F>(
     points: &mut Vec<[f32; 3]>,
@@ -203,9 +203,9 @@ where
     let Some(order) = vote_order(points, tuning.spatial_order) else {
         return vote_ordered(points, None, frames, configs, tuning, load, progress);
     };
-    // Sorted while the cloud's own order is still there (both copies held only here and at
-    // the end, when no worker's scratch is).
-    let sorted: Vec<[f32; 3]> = order.par_iter().map(|&i| points[i as usize]).collect();
+    // Sorted while the cloud's own order is still there (both held only here, before any
+    // worker's scratch exists).
+    let mut sorted: Vec<[f32; 3]> = order.par_iter().map(|&i| points[i as usize]).collect();
     *points = Vec::new();
     let voted = vote_ordered(
         &sorted,
@@ -216,13 +216,8 @@ where
         load,
         progress,
     );
-    // Independent stores, so this is about as fast as the gather above (a cycle-following
-    // permutation in place took 30 times longer: docs/performance.md).
-    let mut own = vec![[0.0f32; 3]; sorted.len()];
-    for (&i, p) in order.iter().zip(&sorted) {
-        own[i as usize] = *p;
-    }
-    *points = own;
+    restore_order(&mut sorted, order);
+    *points = sorted;
     voted
 }
 

@@ -81,6 +81,42 @@ pub(crate) fn spatial_order(points: &[[f32; 3]]) -> Option<Vec<u32>> {
     Some(sorted.into_iter().map(|k| k as u32).collect())
 }
 
+/// Puts `sorted` back in the cloud's order: afterwards `sorted[order[j]]` is what `sorted[j]`
+/// was (`order` as [`spatial_order`] gives it, consumed). Scratch is half a copy, not a whole
+/// one: the upper half of the result goes to a buffer; the elements bound for the lower half
+/// are packed at the front, stored to their places in the upper half of `sorted`'s own memory
+/// and moved down; the buffer is appended. Every pass reads in order and stores independently,
+/// so it runs at memory speed (a cycle-following permutation in place, with no scratch at all,
+/// waits for one cache miss after another: over 15 times slower on 10 M points).
+pub(crate) fn restore_order<T: Copy + Default>(sorted: &mut Vec<T>, mut order: Vec<u32>) {
+    let n = sorted.len();
+    debug_assert_eq!(order.len(), n);
+    let low = n / 2;
+    let mut high = vec![T::default(); n - low];
+    for (&i, &v) in order.iter().zip(sorted.iter()) {
+        if let Some(slot) = (i as usize).checked_sub(low).and_then(|k| high.get_mut(k)) {
+            *slot = v;
+        }
+    }
+    let mut kept = 0;
+    for j in 0..n {
+        let i = order[j];
+        if (i as usize) < low {
+            sorted[kept] = sorted[j];
+            order[kept] = i;
+            kept += 1;
+        }
+    }
+    debug_assert_eq!(kept, low);
+    // n - low >= low, so the lower half's places in the upper half never overlap its sources.
+    for k in 0..low {
+        sorted[low + order[k] as usize] = sorted[k];
+    }
+    sorted.copy_within(low..2 * low, 0);
+    sorted.truncate(low);
+    sorted.extend_from_slice(&high);
+}
+
 /// Stable LSD radix sort of `code << 32 | index` keys by their 2·[`AXIS_BITS`]-bit code, in
 /// two passes of one axis width each. Written here because a comparison sort of 10 M keys took
 /// 6.5 G instructions (callgrind), a third of the whole run; this takes about 20 a key.
@@ -130,6 +166,21 @@ mod tests {
         let mut expected = keys.clone();
         expected.sort_by_key(|k| k >> 32); // stable: ties keep index order
         assert_eq!(radix_sort_by_code(keys), expected);
+    }
+
+    #[test]
+    fn restores_the_clouds_order() {
+        use rand::seq::SliceRandom;
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for n in [0usize, 1, 2, 3, 64, 65, 1001] {
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            order.shuffle(&mut rng);
+            let own: Vec<[f32; 3]> = (0..n).map(|i| [i as f32, -(i as f32), 0.5]).collect();
+            let mut sorted: Vec<[f32; 3]> = order.iter().map(|&i| own[i as usize]).collect();
+            restore_order(&mut sorted, order);
+            assert_eq!(sorted, own, "{n} points");
+        }
     }
 
     #[test]
