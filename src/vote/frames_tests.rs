@@ -61,6 +61,22 @@ fn matches_adding_frames_one_by_one() {
                 );
                 assert_eq!(&got.frame_stats, stats);
             }
+            // In place: the same counts, and the cloud back in its own order bit for bit.
+            let mut moved = points.clone();
+            let in_place = vote_frames_in_place(
+                &mut moved,
+                views.len(),
+                &configs[..k],
+                &tuning,
+                load,
+                &|_| {},
+            )
+            .unwrap();
+            assert_eq!(in_place, out, "in place, {workers} workers");
+            assert!(moved
+                .iter()
+                .zip(&points)
+                .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits)));
         }
     }
 }
@@ -98,6 +114,27 @@ fn reports_the_lowest_failing_frame() {
             source: VoteError::SizeMismatch { .. }
         }
     ));
+}
+
+#[test]
+fn in_place_gives_the_cloud_back_on_error() {
+    // Over SORT_MIN_POINTS points, so that the cloud is sorted and restored.
+    let (points, views) = scene(23, 70_000, 5);
+    let load = |i: usize| -> Result<(Camera, Mask), std::io::Error> {
+        if i == 3 {
+            Err(std::io::Error::other("mask 3 is broken"))
+        } else {
+            Ok(views[i].clone())
+        }
+    };
+    let mut moved = points.clone();
+    let cfg = [VoteConfig::default()];
+    let tuning = FramesVoteConfig::default();
+    let err = vote_frames_in_place(&mut moved, views.len(), &cfg, &tuning, load, &|_| {});
+    assert!(matches!(err, Err(FramesError::Load { frame: 3, .. })));
+    let bits =
+        |v: &[[f32; 3]]| -> Vec<[u32; 3]> { v.iter().map(|p| p.map(f32::to_bits)).collect() };
+    assert_eq!(bits(&moved), bits(&points));
 }
 
 #[test]
