@@ -227,6 +227,7 @@ pub fn georeference_with_views(
     cfg: &GeorefConfig,
     views: Option<&ShoreViews<'_>>,
 ) -> Result<Products, GeorefError> {
+    let mut clock = StepClock::new();
     let island_xy: Vec<[f64; 2]> = m
         .aligned_cloud
         .positions
@@ -239,12 +240,15 @@ pub fn georeference_with_views(
         .robust
         .grid
         .fine_coverage(&island_xy, cfg.trace_refinement);
+    clock.lap("fine coverage");
     let coastline_cfg = CoastlineConfig {
         target_area_m2: Some(m.robust.area_m2),
         ..cfg.coastline.clone()
     };
     let mut coastline = trace(&field, &coastline_cfg)?;
+    clock.lap("trace");
     let datum = sea_surface(m, &field, &coastline, &cfg.sea);
+    clock.lap("sea surface");
     let mut shore = None;
     let coastline_cfg = match (views, &cfg.shore) {
         (Some(views), Some(sc)) => {
@@ -262,7 +266,9 @@ pub fn georeference_with_views(
                 headline_ruler_m: Some(coastline.headline.ruler_m),
                 ..cfg.coastline.clone()
             };
+            clock.lap("shore refinement");
             coastline = trace(&fine, &refined_cfg)?;
+            clock.lap("trace refined");
             shore = Some(report);
             refined_cfg
         }
@@ -278,6 +284,7 @@ pub fn georeference_with_views(
         &cfg.rings,
     );
     let rings = coastline.retain_rings(&coastline_cfg, &evidence)?;
+    clock.lap("ring evidence");
     let shore_interval = shore.as_ref().map(|r| {
         shore_interval(
             coastline.area_m2(),
@@ -295,6 +302,7 @@ pub fn georeference_with_views(
         }
         None => (island, None),
     };
+    clock.lap("outliers");
     let cell = cfg
         .raster_cell_size_m
         .unwrap_or_else(|| (m.paper.cell_size_m * 100.0).round().max(5.0) / 100.0);
@@ -311,7 +319,9 @@ pub fn georeference_with_views(
             ..RastersConfig::default()
         },
     )?;
+    clock.lap("rasters");
     let point_classes = classify_points(&rasters.points_xy, &rasters.footprint, &cfg.classify);
+    clock.lap("classify");
     let ruler_m = coastline.headline.ruler_m;
     let islands: Vec<IslandOutline> = coastline
         .islands
@@ -333,6 +343,7 @@ pub fn georeference_with_views(
             }
         })
         .collect();
+    clock.lap("outlines");
     Ok(Products {
         frame,
         geodesic_area_m2: islands.iter().map(|i| i.geodesic_area_m2).sum(),
@@ -348,4 +359,19 @@ pub fn georeference_with_views(
         shore,
         shore_interval,
     })
+}
+
+/// Wall time of each step of [`georeference_with_views`], logged at debug level (`-vv`).
+struct StepClock(std::time::Instant);
+
+impl StepClock {
+    fn new() -> Self {
+        StepClock(std::time::Instant::now())
+    }
+
+    /// Logs the time since the last lap under `step` and starts the next.
+    fn lap(&mut self, step: &str) {
+        log::debug!("georef: {step} in {:.2} s", self.0.elapsed().as_secs_f64());
+        self.0 = std::time::Instant::now();
+    }
 }
