@@ -1,5 +1,6 @@
 //! Point clouds: positions and optional colours.
 
+pub mod kdtree;
 pub mod outliers;
 
 /// A point cloud. Positions are in the cloud's own frame (reconstruction units before

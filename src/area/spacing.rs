@@ -1,20 +1,10 @@
-//! Mean horizontal nearest-neighbour spacing, exact, with a static 2-d tree.
-//!
-//! Why a 2-d tree and not a uniform grid hash or the `kiddo` crate: a uniform grid is fastest on
-//! evenly spread points, but its cost grows with the square of the points in one cell, so a dense
-//! cluster or a pile of duplicates (both happen in merged reconstructions) makes it quadratic.
-//! A balanced tree built by median splits stays O(n log n) whatever the distribution, exact, with
-//! about eighty lines of code and no dependency (kiddo 6 would add a dozen crates for one query).
-//! Queries run in parallel with rayon; the sum is taken in fixed chunks so the result does not
-//! depend on the thread count.
+//! Mean horizontal nearest-neighbour spacing, exact, with the static 2-d tree of
+//! [`crate::cloud::kdtree`] (why a tree and not a grid hash or a crate: there).
+//! Queries run in parallel with rayon; the sum is taken in fixed chunks of the tree's order so
+//! the result does not depend on the thread count.
 
+use crate::cloud::kdtree::KdTree;
 use rayon::prelude::*;
-
-/// Points per leaf: small leaves prune well, large ones save recursion.
-const LEAF_POINTS: usize = 12;
-
-/// Subtrees larger than this are built in parallel.
-const PARALLEL_BUILD_POINTS: usize = 1 << 16;
 
 /// Points per summation chunk (fixed, so the floating-point sum is reproducible).
 const SUM_CHUNK: usize = 8192;
@@ -44,14 +34,12 @@ pub fn mean_nn_spacing_m(points: &[[f64; 2]]) -> Option<f64> {
     {
         return None;
     }
-    let tree = Tree2::build(points.to_vec());
-    let partial: Vec<f64> = tree
-        .pts
-        .par_chunks(SUM_CHUNK)
-        .enumerate()
-        .map(|(c, chunk)| {
-            (0..chunk.len())
-                .map(|k| tree.nearest_other_sq(c * SUM_CHUNK + k).sqrt())
+    let tree = KdTree::build(points.to_vec());
+    let partial: Vec<f64> = (0..tree.len().div_ceil(SUM_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            (c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(tree.len()))
+                .map(|i| tree.nearest_other_sq(i).sqrt())
                 .sum::<f64>()
         })
         .collect();
@@ -59,93 +47,15 @@ pub fn mean_nn_spacing_m(points: &[[f64; 2]]) -> Option<f64> {
     Some(sum / points.len() as f64)
 }
 
-/// An implicit balanced 2-d tree: the points are reordered so that every range `lo..hi` of more
-/// than [`LEAF_POINTS`] points has its pivot at `mid = lo + (hi - lo) / 2`, splitting on axis
-/// `depth % 2`: `pts[lo..mid]` are not above and `pts[mid + 1..hi]` not below the pivot's
-/// coordinate. The pivot stays in place while the two sides are arranged.
-struct Tree2 {
-    pts: Vec<[f64; 2]>,
-}
-
-impl Tree2 {
-    fn build(mut pts: Vec<[f64; 2]>) -> Tree2 {
-        arrange(&mut pts, 0);
-        Tree2 { pts }
-    }
-
-    /// Squared distance from point `i` (an index into the reordered points) to its nearest other
-    /// point.
-    fn nearest_other_sq(&self, i: usize) -> f64 {
-        let q = self.pts[i];
-        // Neighbours in storage order are usually close: a good starting bound for pruning.
-        let mut best = f64::INFINITY;
-        for j in [i.wrapping_sub(1), i + 1] {
-            if let Some(p) = self.pts.get(j) {
-                best = best.min(dist_sq(q, *p));
-            }
-        }
-        self.search(0, self.pts.len(), 0, q, i, &mut best);
-        best
-    }
-
-    fn search(&self, lo: usize, hi: usize, depth: usize, q: [f64; 2], skip: usize, best: &mut f64) {
-        if hi - lo <= LEAF_POINTS {
-            for (j, p) in self.pts[lo..hi].iter().enumerate() {
-                if lo + j != skip {
-                    *best = best.min(dist_sq(q, *p));
-                }
-            }
-            return;
-        }
-        let mid = lo + (hi - lo) / 2;
-        let pivot = self.pts[mid];
-        if mid != skip {
-            *best = best.min(dist_sq(q, pivot));
-        }
-        let axis = depth % 2;
-        let gap = q[axis] - pivot[axis];
-        let (near, far) = if gap < 0.0 {
-            ((lo, mid), (mid + 1, hi))
-        } else {
-            ((mid + 1, hi), (lo, mid))
-        };
-        self.search(near.0, near.1, depth + 1, q, skip, best);
-        if gap * gap < *best {
-            self.search(far.0, far.1, depth + 1, q, skip, best);
-        }
-    }
-}
-
-/// Reorders `pts` into the implicit tree layout described on [`Tree2`].
-fn arrange(pts: &mut [[f64; 2]], depth: usize) {
-    if pts.len() <= LEAF_POINTS {
-        return;
-    }
-    let mid = pts.len() / 2;
-    let axis = depth % 2;
-    pts.select_nth_unstable_by(mid, |a, b| a[axis].total_cmp(&b[axis]));
-    let (left, rest) = pts.split_at_mut(mid);
-    let right = &mut rest[1..];
-    if left.len() + right.len() > PARALLEL_BUILD_POINTS {
-        rayon::join(|| arrange(left, depth + 1), || arrange(right, depth + 1));
-    } else {
-        arrange(left, depth + 1);
-        arrange(right, depth + 1);
-    }
-}
-
-#[inline]
-fn dist_sq(a: [f64; 2], b: [f64; 2]) -> f64 {
-    let dx = a[0] - b[0];
-    let dy = a[1] - b[1];
-    dx * dx + dy * dy
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    fn dist_sq(a: [f64; 2], b: [f64; 2]) -> f64 {
+        (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+    }
 
     fn brute_force_mean(points: &[[f64; 2]]) -> f64 {
         let sum: f64 = points
