@@ -14,6 +14,7 @@ use crate::coastline::Coastline;
 use crate::measure::Measurement;
 use crate::raster::Raster;
 use geo::{BoundingRect, Centroid};
+use rayon::prelude::*;
 use rstar::primitives::Line;
 use rstar::RTree;
 
@@ -66,35 +67,52 @@ pub fn sea_surface(
     let tree = RTree::bulk_load(segments);
     let clearance = cfg.clearance_m.max(0.0);
     let near = shape.bounding_rect().map(|r| {
-        (
-            r.min().x - clearance,
-            r.min().y - clearance,
-            r.max().x + clearance,
-            r.max().y + clearance,
-        )
+        let min = [r.min().x - clearance, r.min().y - clearance];
+        let max = [r.max().x + clearance, r.max().y + clearance];
+        ClearanceBlocks::new(min, max, &tree, clearance)
     });
+    let far_enough = |x: f64, y: f64| {
+        tree.nearest_neighbor_iter_with_distance_2(&[x, y])
+            .next()
+            .is_none_or(|(_, d2)| d2 >= clearance * clearance)
+    };
     let open_water = |x: f64, y: f64| -> bool {
-        match near {
-            Some((x0, y0, x1, y1)) if x >= x0 && x <= x1 && y >= y0 && y <= y1 => {
+        match near.as_ref().and_then(|b| b.verdict(x, y)) {
+            Some(verdict) => {
                 water_cell(x, y)
-                    && tree
-                        .nearest_neighbor_iter_with_distance_2(&[x, y])
-                        .next()
-                        .is_none_or(|(_, d2)| d2 >= clearance * clearance)
+                    && match verdict {
+                        Clearance::Clear => true,
+                        Clearance::Within => false,
+                        Clearance::Check => far_enough(x, y),
+                    }
             }
-            _ => true,
+            None => true,
         }
     };
     let centre = shape.centroid().map_or([0.0, 0.0], |c| [c.x(), c.y()]);
+    // Each point's sector (or none) in parallel, one byte a point; then the heights in order.
+    let sector_of: Vec<u8> = m
+        .aligned_cloud
+        .positions
+        .par_iter()
+        .zip(m.island.par_iter())
+        .map(|(p, island)| {
+            let (x, y) = (f64::from(p[0]), f64::from(p[1]));
+            if !*island && p[2].is_finite() && open_water(x, y) {
+                let a = (y - centre[1]).atan2(x - centre[0]) + std::f64::consts::PI;
+                ((a / std::f64::consts::TAU * SECTORS as f64) as usize).min(SECTORS - 1) as u8
+            } else {
+                NO_SECTOR
+            }
+        })
+        .collect();
     let mut sectors: Vec<Vec<f32>> = vec![Vec::new(); SECTORS];
-    for (p, island) in m.aligned_cloud.positions.iter().zip(&m.island) {
-        let (x, y) = (f64::from(p[0]), f64::from(p[1]));
-        if !*island && p[2].is_finite() && open_water(x, y) {
-            let a = (y - centre[1]).atan2(x - centre[0]) + std::f64::consts::PI;
-            let s = ((a / std::f64::consts::TAU * SECTORS as f64) as usize).min(SECTORS - 1);
-            sectors[s].push(p[2]);
+    for (p, &s) in m.aligned_cloud.positions.iter().zip(&sector_of) {
+        if s != NO_SECTOR {
+            sectors[usize::from(s)].push(p[2]);
         }
     }
+    drop(sector_of);
     let medians: Vec<f64> = sectors
         .iter_mut()
         .filter(|z| z.len() >= MIN_SECTOR_POINTS)
@@ -122,8 +140,91 @@ pub fn sea_surface(
     }
 }
 
+/// Whether the points of one block are far enough from the coastline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Clearance {
+    /// Every point of the block is at least the clearance away.
+    Clear,
+    /// No point of the block is.
+    Within,
+    /// Some may be: each point is asked.
+    Check,
+}
+
+/// The clearance decided once per square block round the coastline, from the distance of the
+/// block's centre (a point of the block is within half its diagonal of the centre), so that only
+/// the points of blocks the clearance's contour crosses need their own nearest-segment query: on
+/// the 10 M-point bench scene that query for every sea point near the island took 3.4 s.
+struct ClearanceBlocks {
+    min: [f64; 2],
+    max: [f64; 2],
+    size_m: f64,
+    cols: usize,
+    rows: usize,
+    verdicts: Vec<Clearance>,
+}
+
+impl ClearanceBlocks {
+    /// Blocks at most 8 m and a quarter of the clearance on a side (at most about a million of
+    /// them) over the rectangle `min`..`max`.
+    fn new(min: [f64; 2], max: [f64; 2], tree: &RTree<Line<[f64; 2]>>, clearance: f64) -> Self {
+        let (w, h) = ((max[0] - min[0]).max(0.0), (max[1] - min[1]).max(0.0));
+        let size_m = (clearance / 4.0)
+            .min(8.0)
+            .max((w * h / 1e6).sqrt())
+            .max(0.5);
+        let cols = (w / size_m).floor() as usize + 1;
+        let rows = (h / size_m).floor() as usize + 1;
+        let half_diagonal = size_m * std::f64::consts::FRAC_1_SQRT_2;
+        // A margin far above the rounding of the distances, far below a block.
+        let margin = 1e-6 * (1.0 + clearance);
+        let verdicts = (0..rows * cols)
+            .into_par_iter()
+            .map(|i| {
+                let c = [
+                    min[0] + ((i % cols) as f64 + 0.5) * size_m,
+                    min[1] + ((i / cols) as f64 + 0.5) * size_m,
+                ];
+                let d = tree
+                    .nearest_neighbor_iter_with_distance_2(&c)
+                    .next()
+                    .map_or(f64::INFINITY, |(_, d2)| d2.sqrt());
+                if d - half_diagonal >= clearance + margin {
+                    Clearance::Clear
+                } else if d + half_diagonal < clearance - margin {
+                    Clearance::Within
+                } else {
+                    Clearance::Check
+                }
+            })
+            .collect();
+        ClearanceBlocks {
+            min,
+            max,
+            size_m,
+            cols,
+            rows,
+            verdicts,
+        }
+    }
+
+    /// The verdict of the block holding (`x`, `y`), `None` outside the rectangle.
+    fn verdict(&self, x: f64, y: f64) -> Option<Clearance> {
+        let inside = x >= self.min[0] && x <= self.max[0] && y >= self.min[1] && y <= self.max[1];
+        if !inside {
+            return None;
+        }
+        let c = (((x - self.min[0]) / self.size_m) as usize).min(self.cols - 1);
+        let r = (((y - self.min[1]) / self.size_m) as usize).min(self.rows - 1);
+        Some(self.verdicts[r * self.cols + c])
+    }
+}
+
 /// Sectors round the island for the sea surface's spread.
 const SECTORS: usize = 8;
+
+/// A point that is not open water.
+const NO_SECTOR: u8 = u8::MAX;
 
 /// Points a sector needs for its median to count.
 const MIN_SECTOR_POINTS: usize = 20;
@@ -132,4 +233,59 @@ fn median(z: &mut [f32]) -> f64 {
     let mid = z.len() / 2;
     let (_, m, _) = z.select_nth_unstable_by(mid, f32::total_cmp);
     f64::from(*m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rstar::PointDistance;
+
+    /// The blocks' verdicts against every point's own nearest-segment distance (brute force over
+    /// the segments), on seeded random coastlines and points, for several clearances.
+    #[test]
+    fn block_verdicts_agree_with_each_points_distance() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for clearance in [0.0, 0.7, 5.0, 30.0, 250.0] {
+            // A jagged closed ring round the origin, 40 to 60 m from it.
+            let n = 64;
+            let ring: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * f64::from(i) / f64::from(n);
+                    let r = rng.gen_range(40.0..60.0);
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect();
+            let segments: Vec<Line<[f64; 2]>> = (0..ring.len())
+                .map(|i| Line::new(ring[i], ring[(i + 1) % ring.len()]))
+                .collect();
+            let tree = RTree::bulk_load(segments.clone());
+            let (min, max) = ([-60.0 - clearance; 2], [60.0 + clearance; 2]);
+            let blocks = ClearanceBlocks::new(min, max, &tree, clearance);
+            let mut decided = 0;
+            for _ in 0..20_000 {
+                let p = [
+                    rng.gen_range(min[0]..=max[0]),
+                    rng.gen_range(min[1]..=max[1]),
+                ];
+                let d2 = segments
+                    .iter()
+                    .map(|s| s.distance_2(&p))
+                    .fold(f64::INFINITY, f64::min);
+                let far = d2 >= clearance * clearance;
+                match blocks.verdict(p[0], p[1]).expect("inside the rectangle") {
+                    Clearance::Clear => assert!(far, "{p:?} at {} m", d2.sqrt()),
+                    Clearance::Within => assert!(!far, "{p:?} at {} m", d2.sqrt()),
+                    Clearance::Check => continue,
+                }
+                decided += 1;
+            }
+            assert!(
+                decided > 10_000,
+                "clearance {clearance}: {decided} decided by block"
+            );
+            assert_eq!(blocks.verdict(max[0] + 1.0, 0.0), None);
+            assert_eq!(blocks.verdict(f64::NAN, 0.0), None);
+        }
+    }
 }
