@@ -9,11 +9,14 @@
 //! noisy scenes (1.2–2 % depth noise on the sea) that put the datum 1–12 m above the true sea
 //! level; by position the depth noise, symmetric along each ray, cancels in the median.
 
+mod median;
+
 use super::HeightDatum;
 use crate::coastline::Coastline;
 use crate::measure::Measurement;
 use crate::raster::Raster;
 use geo::{BoundingRect, Centroid};
+use median::{grouped_medians, GroupMedian};
 use rayon::prelude::*;
 use rstar::primitives::Line;
 use rstar::RTree;
@@ -90,7 +93,7 @@ pub fn sea_surface(
         }
     };
     let centre = shape.centroid().map_or([0.0, 0.0], |c| [c.x(), c.y()]);
-    // Each point's sector (or none) in parallel, one byte a point; then the heights in order.
+    // Each point's sector (or none) in parallel, one byte a point; then the medians by counting.
     let sector_of: Vec<u8> = m
         .aligned_cloud
         .positions
@@ -106,17 +109,17 @@ pub fn sea_surface(
             }
         })
         .collect();
-    let mut sectors: Vec<Vec<f32>> = vec![Vec::new(); SECTORS];
-    for (p, &s) in m.aligned_cloud.positions.iter().zip(&sector_of) {
-        if s != NO_SECTOR {
-            sectors[usize::from(s)].push(p[2]);
-        }
-    }
+    let positions = &m.aligned_cloud.positions;
+    let mut medians = grouped_medians(&sector_of, SECTORS, |i| positions[i][2]);
     drop(sector_of);
-    let medians: Vec<f64> = sectors
-        .iter_mut()
-        .filter(|z| z.len() >= MIN_SECTOR_POINTS)
-        .map(|z| median(z))
+    let all = medians.pop().unwrap_or(GroupMedian {
+        count: 0,
+        median: None,
+    });
+    let medians: Vec<f64> = medians
+        .iter()
+        .filter(|g| g.count >= MIN_SECTOR_POINTS)
+        .filter_map(|g| g.median.map(f64::from))
         .collect();
     let sector_sd_m = if medians.len() >= 2 {
         let n = medians.len() as f64;
@@ -125,18 +128,17 @@ pub fn sea_surface(
     } else {
         0.0
     };
-    let mut z: Vec<f32> = sectors.concat();
-    if z.is_empty() {
-        return HeightDatum {
+    match all.median {
+        Some(z) => HeightDatum {
+            offset_m: f64::from(z),
+            points: all.count,
+            sector_sd_m,
+        },
+        None => HeightDatum {
             offset_m: 0.0,
             points: 0,
             sector_sd_m: 0.0,
-        };
-    }
-    HeightDatum {
-        offset_m: median(&mut z),
-        points: z.len(),
-        sector_sd_m,
+        },
     }
 }
 
@@ -228,12 +230,6 @@ const NO_SECTOR: u8 = u8::MAX;
 
 /// Points a sector needs for its median to count.
 const MIN_SECTOR_POINTS: usize = 20;
-
-fn median(z: &mut [f32]) -> f64 {
-    let mid = z.len() / 2;
-    let (_, m, _) = z.select_nth_unstable_by(mid, f32::total_cmp);
-    f64::from(*m)
-}
 
 #[cfg(test)]
 mod tests {
