@@ -6,15 +6,15 @@ use crate::raster::GridSpec;
 use rayon::prelude::*;
 use spade::{DelaunayTriangulation, HasPosition, HierarchyHintGenerator, Point2, Triangulation};
 
-/// Values known at one occupied cell.
+/// One occupied cell in the triangulation: its centre and where its values are in `known`
+/// (an index rather than the values: 24 bytes a vertex instead of 48, which at 100 M points is
+/// a few hundred MB of the gap filling's peak).
 #[derive(Debug, Clone, Copy)]
 struct Site {
     /// Cell centre in cell units (col + 0.5, row + 0.5): well conditioned for spade.
     position: Point2<f64>,
-    /// Height, metres.
-    height_m: f64,
-    /// Mean colour, 0..255 per channel.
-    color: [f64; 3],
+    /// Index into `known`.
+    known: u32,
 }
 
 impl HasPosition for Site {
@@ -32,17 +32,22 @@ pub(crate) fn natural_neighbour(
     known: &[(usize, f64, [f64; 3])],
     gaps: &[usize],
 ) -> Option<Vec<(f64, [f64; 3])>> {
-    let sites: Vec<Site> = known
-        .iter()
-        .map(|&(i, h, c)| Site {
-            position: centre(grid, i),
-            height_m: h,
-            color: c,
-        })
-        .collect();
-    if sites.is_empty() {
+    // `RastersConfig::max_cells` (200 M by default) keeps the count far below `u32::MAX`.
+    if known.is_empty() || u32::try_from(known.len()).is_err() {
         return None;
     }
+    let sites: Vec<Site> = known
+        .iter()
+        .enumerate()
+        .map(|(k, &(i, _, _))| Site {
+            position: centre(grid, i),
+            known: k as u32,
+        })
+        .collect();
+    let values = |s: &Site| {
+        let (_, h, c) = known[s.known as usize];
+        (h, c)
+    };
     // A hierarchy of coarser triangulations locates each query in O(log n); the default
     // last-used-vertex hint is shared by the threads, so parallel queries walked far.
     let tri: DelaunayTriangulation<Site, (), (), (), HierarchyHintGenerator<f64>> =
@@ -57,14 +62,13 @@ pub(crate) fn natural_neighbour(
                 let (mut h, mut c) = (0.0, [0.0; 3]);
                 if weights.is_empty() {
                     if let Some(v) = tri.nearest_neighbor(q) {
-                        return (v.data().height_m, v.data().color);
+                        return values(v.data());
                     }
                 }
                 for &(v, w) in weights.iter() {
-                    let vertex = tri.vertex(v);
-                    let d = vertex.data();
-                    h += w * d.height_m;
-                    for (ck, dk) in c.iter_mut().zip(d.color) {
+                    let (height_m, color) = values(tri.vertex(v).data());
+                    h += w * height_m;
+                    for (ck, dk) in c.iter_mut().zip(color) {
                         *ck += w * dk;
                     }
                 }
