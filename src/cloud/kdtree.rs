@@ -69,7 +69,8 @@ struct Entry<T, const D: usize> {
 /// ```
 /// use atoll::cloud::kdtree::KdTree;
 /// // Four points in local ENU metres; the two nearest to the origin are 1 m and 2 m away.
-/// let tree = KdTree::build(vec![[3.0f32, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.0], [5.0, 5.0, 5.0]]);
+/// let pts = vec![[3.0f32, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.0], [5.0, 5.0, 5.0]];
+/// let tree = KdTree::build(pts);
 /// let mut d2 = Vec::new();
 /// tree.k_nearest_sq([0.0, 0.0, 0.0], 2, &mut d2);
 /// assert_eq!(d2, [1.0, 4.0]);

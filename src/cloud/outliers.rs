@@ -1,11 +1,12 @@
 //! Statistical outlier removal: floaters and isolated points, found by how far each point is from
 //! its nearest neighbours compared with every other point.
 //!
-//! For each point, the mean 3-D distance to its `neighbours` nearest points (the static k-d tree
-//! of [`crate::cloud::kdtree`]); a point is an outlier when that mean exceeds the median over all points by more
-//! than `max_deviations` robust standard deviations (1.4826 × the median absolute deviation), and
-//! is also more than `min_ratio` times the median (by default 6 deviations and 3 times: a point
-//! must sit where the cloud is about ten times sparser than usual). The median and MAD, unlike
+//! For each point, the mean 3-D distance to its `neighbours` nearest points (the static k-d
+//! tree of [`crate::cloud::kdtree`]); a point is an outlier when that mean exceeds the median
+//! over all points by more than `max_deviations` robust standard deviations (1.4826 × the median
+//! absolute deviation), and is also more than `min_ratio` times the median (by default 6
+//! deviations and 3 times: a point must sit where the cloud is about ten times sparser than
+//! usual). The median and MAD, unlike
 //! the mean and standard deviation of PCL's filter, are not inflated by the floaters themselves
 //! (one point 280 m up would otherwise raise the threshold for all). Points with a non-finite
 //! coordinate are outliers too.

@@ -167,8 +167,8 @@ struct ClearanceBlocks {
 }
 
 impl ClearanceBlocks {
-    /// Blocks at most 8 m and a quarter of the clearance on a side (at most about a million of
-    /// them) over the rectangle `min`..`max`.
+    /// Blocks a quarter of the clearance on a side, at most 8 m and at least 0.5 m, larger where
+    /// that would make over about a million of them, over the rectangle `min`..`max`.
     fn new(min: [f64; 2], max: [f64; 2], tree: &RTree<Line<[f64; 2]>>, clearance: f64) -> Self {
         let (w, h) = ((max[0] - min[0]).max(0.0), (max[1] - min[1]).max(0.0));
         let size_m = (clearance / 4.0)
