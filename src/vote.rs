@@ -25,6 +25,7 @@
 //! frames in parallel, several configurations from one projection.
 
 mod blocks;
+mod culling;
 mod frames;
 #[cfg(test)]
 mod frames_tests;
@@ -32,12 +33,13 @@ mod order;
 mod pass2;
 #[cfg(test)]
 mod tests;
+mod tuning;
 mod zbuffer;
 
 pub use frames::{
-    vote_frames, vote_frames_in_place, FramesError, FramesVote, FramesVoteConfig, MAX_FRAMES,
-    MAX_SIDE_PX,
+    vote_frames, vote_frames_in_place, FramesError, FramesVote, MAX_FRAMES, MAX_SIDE_PX,
 };
+pub use tuning::{FramesVoteConfig, ProjectionReuse, VotePlan};
 
 use crate::camera::{Camera, Intrinsics};
 use crate::mask::Mask;

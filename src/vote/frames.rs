@@ -5,7 +5,8 @@
 //! and stores, and it decodes its own masks while the others vote. The cloud is put in Z-order
 //! first, so consecutive points project close together and blocks of them out of frame are
 //! skipped whole. Pass 1 projects every point once and caches its pixel and depth (8 bytes a
-//! point); with a per-pixel z-buffer among the configurations (the paper's pass) only that one
+//! point; where the workers' caches would not fit, pass 2 projects again instead, see
+//! [`super::ProjectionReuse`]); with a per-pixel z-buffer among the configurations (the paper's pass) only that one
 //! is lowered point by point and the coarser ones are reduced from its pixels. Each cell's
 //! minimum then becomes a threshold, and pass 2 ([`super::pass2`]) tests every cached point
 //! against each configuration's threshold. The workers' counters are summed at the end
@@ -15,8 +16,10 @@
 //! docs/performance.md.
 
 use super::blocks::{decide, DepthGroups, MaskTiles, Reach, HIDDEN, SUB};
+use super::culling::{block_boxes, culled, BlockBox, BLOCK};
 use super::order::{restore_order, vote_order};
-use super::pass2::{pass2, BitMask, Test, OUTSIDE};
+use super::pass2::{pass2, pass2_recomputed, BitMask, Test, OUTSIDE};
+use super::tuning::FramesVoteConfig;
 use super::zbuffer::{Projector, Run, ZBuffer};
 use super::{cell_side_px, visibility_growth, FrameStats, VoteConfig, VoteCounts, VoteError};
 use crate::camera::Camera;
@@ -30,55 +33,6 @@ pub const MAX_SIDE_PX: u32 = 65_534;
 
 /// Most frames [`vote_frames`] takes: the counts are 16-bit.
 pub const MAX_FRAMES: usize = u16::MAX as usize;
-
-/// Tuning of [`vote_frames`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct FramesVoteConfig {
-    /// Workers (frames voted at once); `None` takes rayon's thread count. Always capped by the
-    /// number of frames and by `scratch_budget_bytes`.
-    pub workers: Option<usize>,
-    /// Memory all workers' scratch may take together, bytes (default 1 GiB). A worker needs
-    /// 8 bytes a point for its projection cache and 4 bytes a point per configuration for its
-    /// counters; at least one worker always runs.
-    pub scratch_budget_bytes: usize,
-    /// Vote the points in a spatial (Z-order) order, for cache locality (default true). The
-    /// counts come back in the cloud's order either way; off, the order is the cloud's.
-    pub spatial_order: bool,
-    /// Count whole blocks of spatially sorted points at once where they land on one mask
-    /// value and one visibility verdict ([`super::blocks`]). The counts are the same either
-    /// way; only the work differs. Default false: on the 1 M-point bench scene the per-frame
-    /// summaries cost more than the blocks they decide save (docs/performance.md).
-    pub block_decisions: bool,
-}
-
-impl Default for FramesVoteConfig {
-    fn default() -> FramesVoteConfig {
-        FramesVoteConfig {
-            workers: None,
-            scratch_budget_bytes: 1 << 30,
-            spatial_order: true,
-            block_decisions: false,
-        }
-    }
-}
-
-impl FramesVoteConfig {
-    /// Workers to run for `points` points, `frames` frames and `configs` configurations.
-    ///
-    /// ```
-    /// use atoll::vote::FramesVoteConfig;
-    /// let cfg = FramesVoteConfig { workers: Some(8), ..FramesVoteConfig::default() };
-    /// // 10 M points, 2 configurations: 160 MB a worker, so 6 fit in 1 GiB.
-    /// assert_eq!(cfg.workers_for(10_000_000, 150, 2), 6);
-    /// assert_eq!(cfg.workers_for(10_000_000, 3, 2), 3); // never more workers than frames
-    /// ```
-    pub fn workers_for(&self, points: usize, frames: usize, configs: usize) -> usize {
-        let wanted = self.workers.unwrap_or_else(rayon::current_num_threads);
-        let per_worker = points.saturating_mul(8 + 4 * configs).max(1);
-        let affordable = self.scratch_budget_bytes / per_worker;
-        wanted.min(frames).min(affordable).max(1)
-    }
-}
 
 /// Why [`vote_frames`] stopped: the lowest-numbered frame that failed.
 #[derive(Debug, thiserror::Error)]
@@ -267,7 +221,16 @@ where
 {
     let n = points.len();
     let boxes = block_boxes(points);
-    let workers = tuning.workers_for(n, frames, configs.len());
+    let plan = tuning.plan(n, frames, configs.len());
+    let workers = plan.workers;
+    log::debug!(
+        "vote: {workers} worker(s), projections {}",
+        if plan.cached {
+            "cached"
+        } else {
+            "recomputed in pass 2"
+        }
+    );
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
@@ -280,6 +243,7 @@ where
         for _ in 0..workers {
             s.spawn(|_| {
                 let mut worker = Worker::new(n, configs.len());
+                worker.scratch.recompute = !plan.cached;
                 while !stop.load(Ordering::Relaxed) {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     if i >= frames {
@@ -327,23 +291,36 @@ where
         .collect())
 }
 
-/// Saturating sum of configuration `c`'s packed counters over the workers, in the cloud's
-/// order (`order` as in [`vote_ordered`]); the workers' counters of `c` are freed on the way.
+/// Sum of configuration `c`'s packed counters over the workers, in the cloud's order (`order`
+/// as in [`vote_ordered`]).
+///
+/// The workers' counters are added into the first worker's, each freed once added, before
+/// they are unpacked: so the sum never holds more than the workers' counters did while voting
+/// (unpacking into the result beside every worker's counters was 4 bytes a point more, the
+/// peak of a 100 M-point vote with two workers). Every frame adds at most one to each half
+/// of a packed counter and at most [`MAX_FRAMES`] frames are voted, so neither half of the
+/// sum overflows into the other: the same counts as adding each worker's halves separately.
 fn sum_counts(workers: &mut [Worker], c: usize, order: Option<&[u32]>, n: usize) -> VoteCounts {
+    let mut packed = workers
+        .iter_mut()
+        .filter_map(|w| w.counters.get_mut(c).map(std::mem::take));
+    let mut total = packed.next().unwrap_or_default();
+    for other in packed {
+        total
+            .par_iter_mut()
+            .zip(other.par_iter())
+            .with_min_len(1 << 14)
+            .for_each(|(t, &o)| *t += o);
+    }
     let mut votes = vec![0u16; n];
     let mut visible = vec![0u16; n];
-    for w in workers {
-        let Some(packed) = w.counters.get_mut(c).map(std::mem::take) else {
-            continue;
-        };
-        match order {
-            None => add_packed(&mut votes, &mut visible, &packed),
-            Some(order) => {
-                for (&i, &p) in order.iter().zip(&packed) {
-                    let i = i as usize;
-                    visible[i] = visible[i].saturating_add((p & 0xffff) as u16);
-                    votes[i] = votes[i].saturating_add((p >> 16) as u16);
-                }
+    match order {
+        None => add_packed(&mut votes, &mut visible, &total),
+        Some(order) => {
+            for (&i, &p) in order.iter().zip(&total) {
+                let i = i as usize;
+                visible[i] = (p & 0xffff) as u16;
+                votes[i] = (p >> 16) as u16;
             }
         }
     }
@@ -397,7 +374,7 @@ impl Worker {
         let (camera, mask) = load(i).map_err(|source| FramesError::Load { frame: i, source })?;
         let mut counters: Vec<&mut [u32]> =
             self.counters.iter_mut().map(|c| c.as_mut_slice()).collect();
-        self.scratch.decide_blocks = tuning.block_decisions;
+        self.scratch.decide_blocks = tuning.block_decisions && !self.scratch.recompute;
         vote_frame(
             points,
             boxes,
@@ -427,8 +404,10 @@ pub(crate) struct FrameScratch {
     groups: Vec<DepthGroups>,
     /// Per block, per configuration: what each point adds ([`UNDECIDED`] first: point by point).
     fates: Vec<u32>,
-    /// Count decided blocks whole ([`FramesVoteConfig::block_decisions`]).
+    /// Count decided blocks whole ([`FramesVoteConfig::block_decisions`]; only with a cache).
     pub(crate) decide_blocks: bool,
+    /// No cache: pass 2 projects every block again ([`super::ProjectionReuse::Recompute`]).
+    pub(crate) recompute: bool,
     /// Blocks of the last frame counted whole, [`SUB`] points each (in frame or not).
     pub(crate) blocks_decided: usize,
     /// Per block of [`SUB`] points, where pass 1 put them (empty without decisions).
@@ -499,9 +478,10 @@ pub(crate) fn vote_frame(
         blocks_decided,
         reach,
         decide_blocks,
+        recompute,
         ..
     } = scratch;
-    let decide_blocks = *decide_blocks;
+    let (recompute, decide_blocks) = (*recompute, *decide_blocks && !*recompute);
     zbufs.resize_with(configs.len(), ZBuffer::default);
     let mut out = Vec::with_capacity(configs.len());
     let mut tests = Vec::with_capacity(configs.len());
@@ -514,7 +494,12 @@ pub(crate) fn vote_frame(
             ..FrameStats::default()
         });
     }
-    cache.resize(points.len(), [OUTSIDE, 0]);
+    // Without a cache (empty), pass 1 projects each block into a block's scratch.
+    if recompute {
+        *cache = Vec::new();
+    } else {
+        cache.resize(points.len(), [OUTSIDE, 0]);
+    }
     reach.clear();
     if decide_blocks {
         reach.resize(points.len().div_ceil(SUB), Reach::None);
@@ -588,10 +573,17 @@ pub(crate) fn vote_frame(
         stride: nc,
         offset: 0,
     };
-    match tests.as_mut_slice() {
-        [a] => pass2_blocks(cache, bits, [a], &fates),
-        [a, b] => pass2_blocks(cache, bits, [a, b], &fates),
-        many => {
+    match (recompute, tests.as_mut_slice()) {
+        (true, [a]) => pass2_recomputed(&proj, points, boxes, bits, [a]),
+        (true, [a, b]) => pass2_recomputed(&proj, points, boxes, bits, [a, b]),
+        (true, many) => {
+            for t in many.iter_mut() {
+                pass2_recomputed(&proj, points, boxes, bits, [t]);
+            }
+        }
+        (false, [a]) => pass2_blocks(cache, bits, [a], &fates),
+        (false, [a, b]) => pass2_blocks(cache, bits, [a, b], &fates),
+        (false, many) => {
             for (k, t) in many.iter_mut().enumerate() {
                 pass2_blocks(cache, bits, [t], &Fates { offset: k, ..fates });
             }
@@ -671,8 +663,9 @@ fn pass2_blocks<const N: usize>(
     }
 }
 
-/// Pass 1 of one frame: projects every point once, caches pixel and depth, and lowers each of
-/// the `N` z-buffers. Returns the number of points in frame.
+/// Pass 1 of one frame: projects every point once, caches pixel and depth (in `cache`, as long
+/// as `points`; empty: no cache, each block projected into a block's scratch), and lowers each
+/// of the `N` z-buffers. Returns the number of points in frame.
 ///
 /// The projection of a block is branch-free, so it vectorises: two points an instruction on
 /// baseline x86-64 (SSE2), four where the CPU has AVX2, chosen at run time. Both paths compute
@@ -723,15 +716,13 @@ fn pass1_portable<const N: usize>(
 ) -> usize {
     let mut in_frame = 0usize;
     let mut runs = [Run::default(); N];
-    for (b, (pts, slots)) in points
-        .chunks(BLOCK)
-        .zip(cache.chunks_mut(BLOCK))
-        .enumerate()
-    {
-        if boxes
-            .get(b)
-            .is_some_and(|bb| bb.finite && proj.box_outside(&bb.lo, &bb.hi))
-        {
+    let mut scratch = [[OUTSIDE, 0]; BLOCK];
+    for (b, pts) in points.chunks(BLOCK).enumerate() {
+        let slots = match cache.get_mut(b * BLOCK..b * BLOCK + pts.len()) {
+            Some(slots) => slots,
+            None => &mut scratch[..pts.len()],
+        };
+        if culled(proj, boxes, b) {
             slots.fill([OUTSIDE, 0]);
             continue;
         }
@@ -756,40 +747,4 @@ fn pass1_portable<const N: usize>(
         zb.flush(run);
     }
     in_frame
-}
-
-/// Points per culling block.
-pub(crate) const BLOCK: usize = 256;
-
-/// The bounding box of [`BLOCK`] consecutive points, world metres.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct BlockBox {
-    lo: [f32; 3],
-    hi: [f32; 3],
-    /// False when a coordinate is not finite: such a block is always projected.
-    finite: bool,
-}
-
-/// The box of every block of [`BLOCK`] points, in order. Spatially sorted points make tight
-/// boxes, so whole blocks outside a frame are skipped without projecting their points. A block
-/// holding a non-finite coordinate is never culled.
-pub(crate) fn block_boxes(points: &[[f32; 3]]) -> Vec<BlockBox> {
-    points
-        .par_chunks(BLOCK)
-        .map(|block| {
-            let mut b = BlockBox {
-                lo: [f32::INFINITY; 3],
-                hi: [f32::NEG_INFINITY; 3],
-                finite: true,
-            };
-            for p in block {
-                for (k, &c) in p.iter().enumerate() {
-                    b.finite &= c.is_finite();
-                    b.lo[k] = b.lo[k].min(c);
-                    b.hi[k] = b.hi[k].max(c);
-                }
-            }
-            b
-        })
-        .collect()
 }

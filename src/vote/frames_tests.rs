@@ -43,10 +43,16 @@ fn matches_adding_frames_one_by_one() {
         expected.push((counts, stats));
     }
     let load = |i: usize| -> Result<(Camera, Mask), std::io::Error> { Ok(views[i].clone()) };
-    for (workers, spatial_order) in [(1, true), (3, true), (2, false), (16, true)] {
+    let runs = [(1, true), (3, true), (2, false), (16, true)]
+        .into_iter()
+        .flat_map(|run| {
+            [ProjectionReuse::Cache, ProjectionReuse::Recompute].map(|projection| (run, projection))
+        });
+    for ((workers, spatial_order), projection) in runs {
         let tuning = FramesVoteConfig {
             workers: Some(workers),
             spatial_order,
+            projection,
             ..FramesVoteConfig::default()
         };
         // One, two (the fused path) and three configurations at once.
@@ -57,7 +63,7 @@ fn matches_adding_frames_one_by_one() {
             for (got, (counts, stats)) in out.iter().zip(&expected) {
                 assert_eq!(
                     &got.counts, counts,
-                    "{workers} workers, order {spatial_order}"
+                    "{workers} workers, order {spatial_order}, {projection:?}"
                 );
                 assert_eq!(&got.frame_stats, stats);
             }
@@ -278,7 +284,8 @@ fn disc_mask(rng: &mut ChaCha8Rng, w: u32, h: u32) -> Mask {
 #[test]
 fn block_decisions_match_per_point_counts() {
     use super::blocks::HIDDEN;
-    use super::frames::{block_boxes, vote_frame, FrameScratch};
+    use super::culling::block_boxes;
+    use super::frames::{vote_frame, FrameScratch};
     let (w, h) = (320, 240);
     let configs = [VoteConfig::default(), VoteConfig::paper()];
     let mut fates_seen = [0usize; 4]; // undecided, hidden or culled, seen, voted

@@ -6,7 +6,8 @@
 //! gathers for the cell thresholds and the mask words (the counters of consecutive points are
 //! contiguous). Both give the same counts bit for bit: `tests::avx2_matches_scalar` checks it.
 
-use super::zbuffer::ZBuffer;
+use super::culling::{culled, BlockBox, BLOCK};
+use super::zbuffer::{Projector, ZBuffer};
 use crate::mask::Mask;
 
 /// Cache entry of a point outside the frame (no valid pixel packs to it: columns are < 65 535).
@@ -62,6 +63,72 @@ impl BitMask {
         self.words
             .get((p >> 5) as usize)
             .map_or(0, |w| (w >> (p & 31)) & 1)
+    }
+}
+
+/// Pass 2 of one frame without a cache, under the `N` tests: every block that pass 1 did not
+/// cull is projected again, with the same arithmetic, into a block's scratch and tested
+/// there, so the counts are those of [`pass2_blocks`] on pass 1's cache.
+pub(crate) fn pass2_recomputed<const N: usize>(
+    proj: &Projector,
+    points: &[[f32; 3]],
+    boxes: &[BlockBox],
+    bits: &BitMask,
+    tests: [&mut Test<'_>; N],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { pass2_recomputed_avx2(proj, points, boxes, bits, tests) };
+    }
+    pass2_recomputed_portable(proj, points, boxes, bits, tests);
+}
+
+/// [`pass2_recomputed`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn pass2_recomputed_avx2<const N: usize>(
+    proj: &Projector,
+    points: &[[f32; 3]],
+    boxes: &[BlockBox],
+    bits: &BitMask,
+    tests: [&mut Test<'_>; N],
+) {
+    pass2_recomputed_portable(proj, points, boxes, bits, tests);
+}
+
+/// [`pass2_recomputed`] for any CPU.
+#[inline(always)]
+fn pass2_recomputed_portable<const N: usize>(
+    proj: &Projector,
+    points: &[[f32; 3]],
+    boxes: &[BlockBox],
+    bits: &BitMask,
+    mut tests: [&mut Test<'_>; N],
+) {
+    let mut scratch = [[OUTSIDE, 0]; BLOCK];
+    for (b, pts) in points.chunks(BLOCK).enumerate() {
+        if culled(proj, boxes, b) {
+            continue;
+        }
+        let slots = &mut scratch[..pts.len()];
+        proj.project_block(pts, slots, OUTSIDE);
+        let r = b * BLOCK..b * BLOCK + pts.len();
+        let mut sub: [Test<'_>; N] = tests.each_mut().map(|t| Test {
+            zbuf: t.zbuf,
+            packed: &mut t.packed[r.clone()],
+            visible_n: 0,
+            voted_n: 0,
+        });
+        pass2(slots, bits, sub.each_mut());
+        let totals = sub.map(|s| (s.visible_n, s.voted_n));
+        for (t, (seen, voted)) in tests.iter_mut().zip(totals) {
+            t.visible_n += seen;
+            t.voted_n += voted;
+        }
     }
 }
 
