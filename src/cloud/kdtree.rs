@@ -172,11 +172,13 @@ impl<T: Scalar, const D: usize> KdTree<T, D> {
         }
         let mid = lo + (hi - lo) / 2;
         let pivot = self.pts[mid].p;
-        offer(out, k, dist_sq(q, &pivot));
         let axis = depth % D;
         let gap = q[axis] - pivot[axis];
         let (near, far) = halves(gap, lo, mid, hi);
         self.k_nearest(near.0, near.1, depth + 1, q, k, out);
+        // The pivot after the near side: offered on the way down, the pivots of every level
+        // filled `out` with far distances before the first leaf, and pruned nothing.
+        offer(out, k, dist_sq(q, &pivot));
         // A point on the far side is at least `gap` away along this axis (rounding keeps that
         // order), so none there can beat the k-th distance unless `gap²` is below it.
         if out.len() < k || gap * gap < out[k - 1] {
