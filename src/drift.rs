@@ -19,11 +19,13 @@
 //! The residual of every frame before (global Sim(3)) and after (its local Sim(3)) is reported,
 //! with how far points moved.
 
+mod correct;
+
+pub use correct::correct_points;
+
 use crate::align::{align, AlignConfig, AlignError, Sim3};
-use crate::camera::{Camera, Pose};
+use crate::camera::Pose;
 use crate::consistency::rotation_angle_deg;
-use nalgebra::Vector3;
-use rayon::prelude::*;
 use serde::Serialize;
 
 /// Tuning of the drift correction.
@@ -124,86 +126,6 @@ pub fn local_similarities(
         .collect()
 }
 
-/// Moves every point by the mean correction of the frames it is in view of (`cameras`, the
-/// aligned reconstruction cameras, one per `sims` entry), trying at most `max_frames` frames
-/// spread evenly. Returns (points moved, mean shift, largest shift), metres.
-pub fn correct_points(
-    points: &mut [[f32; 3]],
-    cameras: &[Camera],
-    sims: &[Sim3],
-    max_frames: usize,
-) -> (usize, f64, f64) {
-    let n = cameras.len().min(sims.len());
-    if n == 0 {
-        return (0, 0.0, 0.0);
-    }
-    let step = n.div_ceil(max_frames.max(1));
-    let frames: Vec<(Viewer, &Sim3)> = (0..n)
-        .step_by(step)
-        .map(|i| (Viewer::new(&cameras[i]), &sims[i]))
-        .collect();
-    let (moved, sum, max) = points
-        .par_chunks_mut(4096)
-        .map(|chunk| {
-            let (mut moved, mut sum, mut max) = (0usize, 0.0f64, 0.0f64);
-            for p in chunk.iter_mut() {
-                let x = Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-                let (mut acc, mut k) = (Vector3::zeros(), 0usize);
-                for (viewer, sim) in &frames {
-                    if viewer.sees(&x) {
-                        acc += sim.apply(&x);
-                        k += 1;
-                    }
-                }
-                if k == 0 {
-                    continue;
-                }
-                let y = acc / k as f64;
-                let shift = (y - x).norm();
-                *p = [y.x as f32, y.y as f32, y.z as f32];
-                moved += 1;
-                sum += shift;
-                max = max.max(shift);
-            }
-            (moved, sum, max)
-        })
-        .reduce(
-            || (0, 0.0, 0.0),
-            |a, b| (a.0 + b.0, a.1 + b.1, a.2.max(b.2)),
-        );
-    (moved, if moved > 0 { sum / moved as f64 } else { 0.0 }, max)
-}
-
-/// Whether a camera's image holds a point (in front, inside the frame).
-struct Viewer {
-    world_to_camera: nalgebra::Matrix3<f64>,
-    centre: Vector3<f64>,
-    k: [f64; 4],
-    size: [f64; 2],
-}
-
-impl Viewer {
-    fn new(c: &Camera) -> Viewer {
-        let i = &c.intrinsics;
-        Viewer {
-            world_to_camera: c.pose.rotation.transpose(),
-            centre: c.pose.centre,
-            k: [i.fx, i.fy, i.cx, i.cy],
-            size: [f64::from(i.width), f64::from(i.height)],
-        }
-    }
-
-    fn sees(&self, p: &Vector3<f64>) -> bool {
-        let q = self.world_to_camera * (p - self.centre);
-        if q.z <= 0.0 {
-            return false;
-        }
-        let u = self.k[0] * q.x / q.z + self.k[2];
-        let v = self.k[1] * q.y / q.z + self.k[3];
-        (0.0..self.size[0]).contains(&u) && (0.0..self.size[1]).contains(&v)
-    }
-}
-
 /// The per-frame residuals of the aligned poses against the GES poses, before and after the
 /// local similarities.
 pub fn residuals(aligned: &[Pose], tracked: &[Pose], sims: &[Sim3]) -> DriftResiduals {
@@ -236,8 +158,8 @@ pub struct DriftResiduals {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::Intrinsics;
-    use nalgebra::{Matrix3, Rotation3};
+    use crate::camera::{Camera, Intrinsics};
+    use nalgebra::{Matrix3, Rotation3, Vector3};
 
     /// Cameras on a 600 m circle at 400 m, looking at the origin.
     fn orbit(n: usize) -> Vec<Camera> {
