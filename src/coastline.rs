@@ -2,21 +2,21 @@
 //!
 //! All geometry is planar, in the raster's frame (local ENU metres for the measurement grids).
 //!
-//! 1. [`march`](self::march): marching squares on the field sampled at cell centres, at an iso
+//! 1. [`march`]: marching squares on the field sampled at cell centres, at an iso
 //!    level (0.5 by default), with the crossing interpolated linearly along each cell edge, so a
 //!    fractional coverage field gives a line at sub-cell accuracy (a 0/1 occupancy gives the
 //!    classic mid-edge staircase with 45° chamfers). Saddles are resolved by the average of the
 //!    four corners, the same rule for every cell, and the directed segment table keeps land on the
 //!    left: rings never cross or touch, exteriors come out counter-clockwise and holes clockwise.
 //!    The grid is padded with sea all round so every ring closes.
-//! 2. [`assemble`](self::assemble): exteriors and holes into polygons (a hole belongs to the
+//! 2. [`assemble`]: exteriors and holes into polygons (a hole belongs to the
 //!    smallest exterior containing it), specks and small holes below `min_area_m2` dropped.
 //! 3. With `target_area_m2`, the level is chosen by bisection in [`TARGET_LEVEL_RANGE`] so the
 //!    traced area matches the target (atoll passes its robust area so the coastline and the
 //!    headline area agree).
-//! 4. [`smooth`](self::smooth): Taubin smoothing under hard constraints, with a per-ring fallback
+//! 4. [`smooth`]: Taubin smoothing under hard constraints, with a per-ring fallback
 //!    to lighter smoothing (see the module for why not spade).
-//! 5. [`richardson`](self::richardson): divider lengths at a ladder of rulers and the fractal
+//! 5. [`richardson`](mod@self::richardson): divider lengths at a ladder of rulers and the fractal
 //!    dimension. The headline length is the divider length at [`Coastline::headline`]'s ruler:
 //!    `headline_ruler_m` if given, else the smallest ladder ruler of at least two cells.
 //!

@@ -148,7 +148,7 @@ pub struct RobustArea {
 }
 
 /// atoll's robust island area: density-normalised counting on an adaptive grid, with a
-/// Poisson-bootstrap interval (see the [module documentation](self) for the method).
+/// Poisson-bootstrap interval (see the module documentation of `area::robust` for the method).
 ///
 /// Points are `[east, north]` in local ENU metres (one per island point); the area is in square
 /// metres of that plane. The same island thinned at random to any fraction of its points gives

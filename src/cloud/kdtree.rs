@@ -1,5 +1,5 @@
 //! A static, implicit, balanced k-d tree: exact nearest and k-nearest neighbour queries over
-//! points of `D` coordinates, for the mean spacing of the area rule ([`crate::area::spacing`]) and
+//! points of `D` coordinates, for the mean spacing of the area rule ([`crate::area::mean_nn_spacing_m`]) and
 //! the outlier filter ([`crate::cloud::outliers`]).
 //!
 //! Why hand-written rather than `rstar` or `kiddo`: the outlier filter's eight neighbours of each

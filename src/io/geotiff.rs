@@ -2,7 +2,7 @@
 //! uint8, or 8-bit RGB with an optional alpha band, on a projected CRS given by its EPSG code
 //! (WGS 84 / UTM here), written as a Cloud Optimized GeoTIFF (COG).
 //!
-//! Layout ([`layout`], hand-written: see there why): every image file directory first (the main
+//! Layout (module `layout`, hand-written: see there why): every image file directory first (the main
 //! image at byte 8, then the overviews), then the tile data, smallest overview first. Tiles of
 //! 256 × 256 pixels, chunky, deflate (zlib, TIFF compression 8) with predictor 3 (floating
 //! point) for Float32 and 2 (horizontal differencing) for uint8. Rasters wider or taller than

@@ -40,7 +40,7 @@ pub struct FramesVoteConfig {
     /// counts come back in the cloud's order either way; off, the order is the cloud's.
     pub spatial_order: bool,
     /// Count whole blocks of spatially sorted points at once where they land on one mask
-    /// value and one visibility verdict ([`super::blocks`]). The counts are the same either
+    /// value and one visibility verdict (module `vote::blocks`). The counts are the same either
     /// way; only the work differs. Default false: on the 1 M- and 10 M-point bench scenes the
     /// per-frame summaries cost more than the blocks they decide save (docs/performance.md).
     /// Only a caching worker decides blocks (they come from its cache).
