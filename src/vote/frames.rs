@@ -18,7 +18,7 @@
 use super::blocks::{decide, DepthGroups, MaskTiles, Reach, HIDDEN, SUB};
 use super::culling::{block_boxes, culled, BlockBox, BLOCK};
 use super::order::{restore_order, vote_order};
-use super::pass2::{pass2, pass2_recomputed, BitMask, Test, OUTSIDE};
+use super::pass2::{pass2_range, reproject_blocks, BitMask, Test, OUTSIDE};
 use super::tuning::FramesVoteConfig;
 use super::zbuffer::{Projector, Run, ZBuffer};
 use super::{cell_side_px, visibility_growth, FrameStats, VoteConfig, VoteCounts, VoteError};
@@ -574,13 +574,15 @@ pub(crate) fn vote_frame(
         offset: 0,
     };
     match (recompute, tests.as_mut_slice()) {
-        (true, [a]) => pass2_recomputed(&proj, points, boxes, bits, [a]),
-        (true, [a, b]) => pass2_recomputed(&proj, points, boxes, bits, [a, b]),
-        (true, many) => {
-            for t in many.iter_mut() {
-                pass2_recomputed(&proj, points, boxes, bits, [t]);
+        (true, tests) => reproject_blocks(&proj, points, boxes, |slots, r| match &mut *tests {
+            [a] => pass2_range(slots, bits, &mut [a], r),
+            [a, b] => pass2_range(slots, bits, &mut [a, b], r),
+            many => {
+                for t in many.iter_mut() {
+                    pass2_range(slots, bits, &mut [t], r.clone());
+                }
             }
-        }
+        }),
         (false, [a]) => pass2_blocks(cache, bits, [a], &fates),
         (false, [a, b]) => pass2_blocks(cache, bits, [a, b], &fates),
         (false, many) => {
@@ -648,18 +650,7 @@ fn pass2_blocks<const N: usize>(
             b += 1;
         }
         let r = range(start, b);
-        let mut sub: [Test<'_>; N] = tests.each_mut().map(|t| Test {
-            zbuf: t.zbuf,
-            packed: &mut t.packed[r.clone()],
-            visible_n: 0,
-            voted_n: 0,
-        });
-        pass2(&cache[r], bits, sub.each_mut());
-        let totals = sub.map(|s| (s.visible_n, s.voted_n));
-        for (t, (seen, voted)) in tests.iter_mut().zip(totals) {
-            t.visible_n += seen;
-            t.voted_n += voted;
-        }
+        pass2_range(&cache[r.clone()], bits, &mut tests, r);
     }
 }
 

@@ -9,6 +9,7 @@
 use super::culling::{culled, BlockBox, BLOCK};
 use super::zbuffer::{Projector, ZBuffer};
 use crate::mask::Mask;
+use std::ops::Range;
 
 /// Cache entry of a point outside the frame (no valid pixel packs to it: columns are < 65 535).
 pub(crate) const OUTSIDE: u32 = u32::MAX;
@@ -66,48 +67,68 @@ impl BitMask {
     }
 }
 
-/// Pass 2 of one frame without a cache, under the `N` tests: every block that pass 1 did not
-/// cull is projected again, with the same arithmetic, into a block's scratch and tested
-/// there, so the counts are those of [`pass2_blocks`] on pass 1's cache.
-pub(crate) fn pass2_recomputed<const N: usize>(
+/// Pass 2 of the points `range` of the `N` tests' counters, whose cache entries are `slots`
+/// (as long as `range`): their counts are added to each test's totals.
+pub(crate) fn pass2_range<const N: usize>(
+    slots: &[[u32; 2]],
+    mask: &BitMask,
+    tests: &mut [&mut Test<'_>; N],
+    range: Range<usize>,
+) {
+    let mut sub: [Test<'_>; N] = tests.each_mut().map(|t| Test {
+        zbuf: t.zbuf,
+        packed: &mut t.packed[range.clone()],
+        visible_n: 0,
+        voted_n: 0,
+    });
+    pass2(slots, mask, sub.each_mut());
+    let totals = sub.map(|s| (s.visible_n, s.voted_n));
+    for (t, (seen, voted)) in tests.iter_mut().zip(totals) {
+        t.visible_n += seen;
+        t.voted_n += voted;
+    }
+}
+
+/// Pass 2 without a cache: every block of [`BLOCK`] points that pass 1 did not cull is
+/// projected again, with the same arithmetic, into a block's scratch, and `test` gets its
+/// entries and the block's range of points, once a block whatever the configurations; so the
+/// counts are those of pass 1's cache.
+pub(crate) fn reproject_blocks<F: FnMut(&[[u32; 2]], Range<usize>)>(
     proj: &Projector,
     points: &[[f32; 3]],
     boxes: &[BlockBox],
-    bits: &BitMask,
-    tests: [&mut Test<'_>; N],
+    test: F,
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { pass2_recomputed_avx2(proj, points, boxes, bits, tests) };
+        return unsafe { reproject_blocks_avx2(proj, points, boxes, test) };
     }
-    pass2_recomputed_portable(proj, points, boxes, bits, tests);
+    reproject_blocks_portable(proj, points, boxes, test);
 }
 
-/// [`pass2_recomputed`] compiled for AVX2.
+/// [`reproject_blocks`] compiled for AVX2.
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn pass2_recomputed_avx2<const N: usize>(
+unsafe fn reproject_blocks_avx2<F: FnMut(&[[u32; 2]], Range<usize>)>(
     proj: &Projector,
     points: &[[f32; 3]],
     boxes: &[BlockBox],
-    bits: &BitMask,
-    tests: [&mut Test<'_>; N],
+    test: F,
 ) {
-    pass2_recomputed_portable(proj, points, boxes, bits, tests);
+    reproject_blocks_portable(proj, points, boxes, test);
 }
 
-/// [`pass2_recomputed`] for any CPU.
+/// [`reproject_blocks`] for any CPU.
 #[inline(always)]
-fn pass2_recomputed_portable<const N: usize>(
+fn reproject_blocks_portable<F: FnMut(&[[u32; 2]], Range<usize>)>(
     proj: &Projector,
     points: &[[f32; 3]],
     boxes: &[BlockBox],
-    bits: &BitMask,
-    mut tests: [&mut Test<'_>; N],
+    mut test: F,
 ) {
     let mut scratch = [[OUTSIDE, 0]; BLOCK];
     for (b, pts) in points.chunks(BLOCK).enumerate() {
@@ -116,19 +137,7 @@ fn pass2_recomputed_portable<const N: usize>(
         }
         let slots = &mut scratch[..pts.len()];
         proj.project_block(pts, slots, OUTSIDE);
-        let r = b * BLOCK..b * BLOCK + pts.len();
-        let mut sub: [Test<'_>; N] = tests.each_mut().map(|t| Test {
-            zbuf: t.zbuf,
-            packed: &mut t.packed[r.clone()],
-            visible_n: 0,
-            voted_n: 0,
-        });
-        pass2(slots, bits, sub.each_mut());
-        let totals = sub.map(|s| (s.visible_n, s.voted_n));
-        for (t, (seen, voted)) in tests.iter_mut().zip(totals) {
-            t.visible_n += seen;
-            t.voted_n += voted;
-        }
+        test(slots, b * BLOCK..b * BLOCK + pts.len());
     }
 }
 
