@@ -411,57 +411,23 @@ pub fn write_products(
             &CoastlineGeojsonConfig::default(),
         )
     })?;
-    let tiff = |file: &'static str, raster: GeoRaster| {
-        encode_geotiff(&raster).map_err(|source| WriteProductsError::GeoTiff { file, source })
-    };
-    let heights =
-        GeoRaster::heights(&r.height_m, epsg).described(&["height above the observed sea surface"]);
-    let heights_tif = tiff("heightmap.tif", heights)?;
-    written.put(output, p, "heightmap.tif", &heights_tif)?;
-    let footprint = GeoRaster::mask(&r.footprint, epsg)
-        .described(&["island footprint (1 inside the coastline, 0 outside)"]);
-    let footprint_tif = tiff("footprint.tif", footprint)?;
-    written.put(output, p, "footprint.tif", &footprint_tif)?;
-    let ortho_png = match &r.ortho_rgb {
-        Some(rgb) => {
-            // Transparent outside the coastline, in the GeoTIFF and in report.html's map.
-            let tif = tiff("orthophoto.tif", GeoRaster::rgba(rgb, &r.footprint, epsg))?;
-            written.put(output, p, "orthophoto.tif", &tif)?;
-            Some(
-                rgba_png(rgb, &r.footprint).map_err(|source| WriteProductsError::Preview {
-                    file: "orthophoto.tif",
-                    source,
-                })?,
-            )
-        }
-        None => None,
-    };
-    let height_png = heightmap_png(&r.height_m).map_err(|source| WriteProductsError::Preview {
-        file: "heightmap.png",
-        source,
-    })?;
-    written.put(output, p, "heightmap.png", &height_png)?;
+    // The encoders are independent: the LAZ cloud (one thread, the longest) beside the rasters
+    // and previews, each file's bytes the same as encoded one after another; the files are
+    // staged below in `PRODUCT_FILES` order, and the first failure in that order is reported.
+    let (rasters, laz) = rayon::join(|| encode_rasters(p), || encode_laz(p));
+    let encoded = rasters?;
+    written.put(output, p, "heightmap.tif", &encoded.heights_tif)?;
+    written.put(output, p, "footprint.tif", &encoded.footprint_tif)?;
+    if let Some(tif) = &encoded.ortho_tif {
+        written.put(output, p, "orthophoto.tif", tif)?;
+    }
+    written.put(output, p, "heightmap.png", &encoded.height_png)?;
     written.put_with(output, p, "heightmap.pgw", |w| {
         write_world_file(w, &r.height_m.spec)
     })?;
-    let classes: Vec<u8> = p.point_classes.iter().map(|c| c.asprs()).collect();
-    let cloud = LasCloud {
-        points_xy: &r.points_xy,
-        colors: p.island_colors.as_deref(),
-        classes: Some(&classes),
-    };
-    let las_meta = LasMeta {
-        epsg,
-        vertical: Some(SeaSurface {
-            above_ellipsoid_m: p.datum.offset_m,
-            latitude_deg: p.frame.origin.latitude_deg,
-            longitude_deg: p.frame.origin.longitude_deg,
-        }),
-        creation_date: CreationDate::today(),
-    };
-    let laz =
-        encode_las(&cloud, &las_meta, LasCompression::Laz).map_err(WriteProductsError::Las)?;
+    let laz = laz.map_err(WriteProductsError::Las)?;
     written.put(output, p, "island.laz", &laz)?;
+    let (ortho_png, height_png) = (encoded.ortho_png, encoded.height_png);
 
     let g = &r.grid;
     let extent = MapExtent {
@@ -524,6 +490,83 @@ pub fn write_products(
         ],
     )?;
     Ok(written)
+}
+
+/// The raster products and their previews, encoded.
+struct EncodedRasters {
+    heights_tif: Vec<u8>,
+    footprint_tif: Vec<u8>,
+    /// `orthophoto.tif` and its PNG preview, when the cloud has colours.
+    ortho_tif: Option<Vec<u8>>,
+    ortho_png: Option<Vec<u8>>,
+    height_png: Vec<u8>,
+}
+
+/// Encodes the GeoTIFFs and the PNG previews of `p`'s rasters (the GeoTIFFs' tiles in parallel,
+/// the previews beside them).
+fn encode_rasters(p: &Products) -> Result<EncodedRasters, WriteProductsError> {
+    let r = &p.rasters;
+    let epsg = p.epsg();
+    let tiff = |file: &'static str, raster: GeoRaster| {
+        encode_geotiff(&raster).map_err(|source| WriteProductsError::GeoTiff { file, source })
+    };
+    let preview = |file: &'static str| move |source| WriteProductsError::Preview { file, source };
+    let (tiffs, previews) = rayon::join(
+        || {
+            let heights = GeoRaster::heights(&r.height_m, epsg)
+                .described(&["height above the observed sea surface"]);
+            let heights_tif = tiff("heightmap.tif", heights)?;
+            let footprint = GeoRaster::mask(&r.footprint, epsg)
+                .described(&["island footprint (1 inside the coastline, 0 outside)"]);
+            let footprint_tif = tiff("footprint.tif", footprint)?;
+            // Transparent outside the coastline, in the GeoTIFF and in report.html's map.
+            let ortho_tif = r
+                .ortho_rgb
+                .as_ref()
+                .map(|rgb| tiff("orthophoto.tif", GeoRaster::rgba(rgb, &r.footprint, epsg)))
+                .transpose()?;
+            Ok::<_, WriteProductsError>((heights_tif, footprint_tif, ortho_tif))
+        },
+        || {
+            let ortho_png = r
+                .ortho_rgb
+                .as_ref()
+                .map(|rgb| rgba_png(rgb, &r.footprint).map_err(preview("orthophoto.tif")))
+                .transpose();
+            let height_png = heightmap_png(&r.height_m).map_err(preview("heightmap.png"));
+            (ortho_png, height_png)
+        },
+    );
+    let (heights_tif, footprint_tif, ortho_tif) = tiffs?;
+    let (ortho_png, height_png) = previews;
+    Ok(EncodedRasters {
+        heights_tif,
+        footprint_tif,
+        ortho_tif,
+        ortho_png: ortho_png?,
+        height_png: height_png?,
+    })
+}
+
+/// `island.laz`: the island points of `p` with their colours and ASPRS classes, in the
+/// products' CRS with the observed sea surface as vertical datum.
+fn encode_laz(p: &Products) -> Result<Vec<u8>, LasError> {
+    let classes: Vec<u8> = p.point_classes.iter().map(|c| c.asprs()).collect();
+    let cloud = LasCloud {
+        points_xy: &p.rasters.points_xy,
+        colors: p.island_colors.as_deref(),
+        classes: Some(&classes),
+    };
+    let las_meta = LasMeta {
+        epsg: p.epsg(),
+        vertical: Some(SeaSurface {
+            above_ellipsoid_m: p.datum.offset_m,
+            latitude_deg: p.frame.origin.latitude_deg,
+            longitude_deg: p.frame.origin.longitude_deg,
+        }),
+        creation_date: CreationDate::today(),
+    };
+    encode_las(&cloud, &las_meta, LasCompression::Laz)
 }
 
 /// The QGIS styles beside the layers and `atoll.qgs`, which opens every layer styled (the LAZ
