@@ -39,7 +39,7 @@ use crate::shore::{
 use classify::{classify_points, ClassifyConfig, PointClass};
 use geo::orient::{Direction, Orient};
 use geo::{GeodesicArea, Polygon};
-use rasters::{build_rasters, Rasters, RastersConfig, RastersError};
+use rasters::{build_rasters_beside, Rasters, RastersConfig, RastersError};
 
 /// Tuning of [`georeference`].
 #[derive(Debug, Clone)]
@@ -306,7 +306,8 @@ pub fn georeference_with_views(
     let cell = cfg
         .raster_cell_size_m
         .unwrap_or_else(|| (m.paper.cell_size_m * 100.0).round().max(5.0) / 100.0);
-    let rasters = build_rasters(
+    // The point classes are made while the rasters' gaps are filled.
+    let (rasters, point_classes) = build_rasters_beside(
         &island.positions,
         island.colors.as_deref(),
         &frame,
@@ -318,10 +319,9 @@ pub fn georeference_with_views(
             fill_gaps: cfg.fill_gaps,
             ..RastersConfig::default()
         },
+        |points_xy, footprint| classify_points(points_xy, footprint, &cfg.classify),
     )?;
-    clock.lap("rasters");
-    let point_classes = classify_points(&rasters.points_xy, &rasters.footprint, &cfg.classify);
-    clock.lap("classify");
+    clock.lap("rasters and classify");
     let ruler_m = coastline.headline.ruler_m;
     let islands: Vec<IslandOutline> = coastline
         .islands

@@ -157,6 +157,50 @@ pub fn build_rasters(
     height_datum_m: f64,
     cfg: &RastersConfig,
 ) -> Result<Rasters, RastersError> {
+    let (rasters, ()) = build_rasters_beside(
+        points_enu,
+        colors,
+        frame,
+        coastline_enu,
+        height_datum_m,
+        cfg,
+        |_, _| (),
+    )?;
+    Ok(rasters)
+}
+
+/// [`build_rasters`], running `beside` on the projected points ([`Rasters::points_xy`]) and the
+/// footprint while the cells' heights and colours are worked out and the gaps filled (whose
+/// triangulation is built on one thread): the point classes of [`crate::georef`] are made there.
+///
+/// ```
+/// use atoll::geodesy::{Geodetic, LocalFrame};
+/// use atoll::georef::rasters::{build_rasters_beside, RastersConfig};
+/// use geo::{polygon, MultiPolygon};
+/// let frame = LocalFrame::new(Geodetic { latitude_deg: 40.6892, longitude_deg: -74.0445, height_m: 0.0 });
+/// // A 10 m square island (ENU metres) and 400 points on it, 2 m above the datum.
+/// let coast = MultiPolygon(vec![polygon![(x: -5.0, y: -5.0), (x: 5.0, y: -5.0), (x: 5.0, y: 5.0), (x: -5.0, y: 5.0)]]);
+/// let pts: Vec<[f32; 3]> = (0..400).map(|i| [(i % 20) as f32 * 0.5 - 4.75, (i / 20) as f32 * 0.5 - 4.75, 2.0]).collect();
+/// let (p, inside) = build_rasters_beside(&pts, None, &frame, &coast, 0.0, &RastersConfig::default(), |xy, footprint| {
+///     // Points in UTM zone 18N metres that fall in a footprint cell.
+///     xy.iter().filter(|q| footprint.spec.cell_of(q[0], q[1]).and_then(|(c, r)| footprint.get(c, r)) == Some(&1)).count()
+/// }).unwrap();
+/// assert_eq!(p.crs.epsg(), Some(32618));
+/// assert!(inside > 300);
+/// ```
+pub fn build_rasters_beside<R, F>(
+    points_enu: &[[f32; 3]],
+    colors: Option<&[[u8; 3]]>,
+    frame: &LocalFrame,
+    coastline_enu: &MultiPolygon<f64>,
+    height_datum_m: f64,
+    cfg: &RastersConfig,
+    beside: F,
+) -> Result<(Rasters, R), RastersError>
+where
+    R: Send,
+    F: FnOnce(&[[f64; 3]], &Raster<u8>) -> R + Send,
+{
     let s = cfg.cell_size_m;
     if !(s.is_finite() && s > 0.0) {
         return Err(RastersError::BadCellSize(s));
@@ -208,7 +252,44 @@ pub fn build_rasters(
         })
         .collect::<Result<_, RastersError>>()?;
     let footprint = footprint::rasterize(&coast_xy, grid);
+    let (cells, beside) = rayon::join(
+        || cell_values(grid, &points_xy, colors, &footprint, cfg.fill_gaps),
+        || beside(&points_xy, &footprint),
+    );
+    let cells = cells?;
+    Ok((
+        Rasters {
+            crs,
+            grid,
+            coastline_xy: coast_xy,
+            height_m: cells.height_m,
+            footprint,
+            ortho_rgb: cells.ortho_rgb,
+            points_xy,
+            occupied_cells: cells.occupied,
+            filled_cells: cells.filled,
+        },
+        beside,
+    ))
+}
 
+/// The height and colour rasters of [`build_rasters`] and their cell counts.
+struct CellValues {
+    height_m: Raster<f32>,
+    ortho_rgb: Option<Raster<[u8; 3]>>,
+    occupied: usize,
+    filled: usize,
+}
+
+/// Each footprint cell's median height and mean colour of `points_xy` (projected, heights above
+/// the datum), gaps filled when `fill_gaps`.
+fn cell_values(
+    grid: GridSpec,
+    points_xy: &[[f64; 3]],
+    colors: Option<&[[u8; 3]]>,
+    footprint: &Raster<u8>,
+    fill_gaps: bool,
+) -> Result<CellValues, RastersError> {
     // Counting sort of the points inside the footprint by cell, heights and colours alongside
     // (the cell of a point is worked out twice rather than stored: no array a point).
     let inside_cell = |p: &[f64; 3]| {
@@ -275,7 +356,7 @@ pub fn build_rasters(
         return Err(RastersError::NoPointsInside);
     }
     let mut filled_cells = 0;
-    if cfg.fill_gaps && !gaps.is_empty() {
+    if fill_gaps && !gaps.is_empty() {
         if let Some(values) = fill::natural_neighbour(grid, &known, &gaps) {
             for (&i, (h, c)) in gaps.iter().zip(values) {
                 height.data[i] = h as f32;
@@ -286,16 +367,11 @@ pub fn build_rasters(
             }
         }
     }
-    Ok(Rasters {
-        crs,
-        grid,
-        coastline_xy: coast_xy,
+    Ok(CellValues {
         height_m: height,
-        footprint,
         ortho_rgb: ortho,
-        points_xy,
-        occupied_cells: known.len(),
-        filled_cells,
+        occupied: known.len(),
+        filled: filled_cells,
     })
 }
 
