@@ -463,23 +463,36 @@ pub fn measure(
             .map(|(p, _)| [f64::from(p[0]), f64::from(p[1])])
             .collect()
     };
-    // One island's coordinates alive at a time (16 bytes an island point each).
-    let paper_xy = xy(&island_paper);
-    let paper = paper_area(&paper_xy, &config.paper_area)?;
-    drop(paper_xy);
-    let island_xy = xy(&island);
-    let robust = robust_area(&island_xy, &config.area)?;
-    let paper_grid_on_robust_votes =
-        paper_area_with_spacing(&island_xy, Some(robust.mean_spacing_m), &config.paper_area).ok();
-    drop(island_xy);
-    let rule_areas_m2 = rule_bounds(&config.vote.rule, config.interval.rule_margin).map(|rule| {
+    // Two estimates at a time, side by side (their serial steps overlap): at most two islands'
+    // coordinates (16 bytes an island point each) and their trees alive.
+    let (paper, robust) = rayon::join(
+        || paper_area(&xy(&island_paper), &config.paper_area),
+        || -> Result<_, AreaError> {
+            let island_xy = xy(&island);
+            let robust = robust_area(&island_xy, &config.area)?;
+            let paper_grid = paper_area_with_spacing(
+                &island_xy,
+                Some(robust.mean_spacing_m),
+                &config.paper_area,
+            )
+            .ok();
+            Ok((robust, paper_grid))
+        },
+    );
+    let (paper, (robust, paper_grid_on_robust_votes)) = (paper?, robust?);
+    let [looser, stricter] = rule_bounds(&config.vote.rule, config.interval.rule_margin);
+    let rule_area_m2 = |rule: &VoteRule| {
         let quick = AreaConfig {
             bootstrap_replicates: 0,
             ..config.area
         };
         // An empty or degenerate set under the stricter rule has no area: count it as none.
-        robust_area(&xy(&counts.classify(&rule)), &quick).map_or(0.0, |a| a.area_m2)
-    });
+        robust_area(&xy(&counts.classify(rule)), &quick).map_or(0.0, |a| a.area_m2)
+    };
+    let rule_areas_m2: [f64; 2] = {
+        let (a, b) = rayon::join(|| rule_area_m2(&looser), || rule_area_m2(&stricter));
+        [a, b]
+    };
     let scale_rel_sd = scale_jackknife(&src, &dst, config.interval.scale_blocks, &config.align)?;
     let interval = combine(
         &IntervalParts {
