@@ -100,6 +100,31 @@ fn push_row(row: &[u8], width: usize, layout: (usize, usize, usize), bits: &mut 
     }
 }
 
+/// Appends the `width` pixels of a packed 1-bit row (most significant bit first) to `bits`.
+fn push_packed_row(row: &[u8], width: usize, bits: &mut Vec<bool>) {
+    /// Each byte's eight pixels, the most significant bit first.
+    const UNPACKED: [[bool; 8]; 256] = {
+        let mut table = [[false; 8]; 256];
+        let mut b = 0;
+        while b < 256 {
+            let mut k = 0;
+            while k < 8 {
+                table[b][k] = b & (0x80 >> k) != 0;
+                k += 1;
+            }
+            b += 1;
+        }
+        table
+    };
+    let whole = width / 8;
+    for &b in row.iter().take(whole) {
+        bits.extend_from_slice(&UNPACKED[usize::from(b)]);
+    }
+    if let Some(&b) = row.get(whole) {
+        bits.extend_from_slice(&UNPACKED[usize::from(b)][..width % 8]);
+    }
+}
+
 /// Reads a mask PNG (any colour type and bit depth; see the module docs). Pixel (u, v) is
 /// column u, row v from the top-left.
 ///
@@ -116,12 +141,29 @@ pub fn read_mask<R: BufRead + Seek>(r: R) -> Result<Mask, MaskError> {
     decoder.set_transformations(Transformations::EXPAND);
     decoder.set_ignore_text_chunk(true);
     // The size is checked from the IHDR chunk alone, before the decoder reads further.
-    let (width, height) = {
+    let (width, height, packed) = {
         let info = decoder.read_header_info()?;
-        (info.width, info.height)
+        let packed = info.color_type == ColorType::Grayscale
+            && info.bit_depth == BitDepth::One
+            && !info.interlaced;
+        (info.width, info.height, packed)
     };
     if u64::from(width) * u64::from(height) > MAX_MASK_PIXELS {
         return Err(MaskError::TooLarge { width, height });
+    }
+    if packed {
+        // The masks' own format (1-bit grey, as written by `write_mask`): the packed rows are
+        // unpacked here, 8 pixels a byte, instead of the decoder expanding each pixel to a
+        // byte first (a grey bit is set exactly where its expanded value is not 0).
+        decoder.set_transformations(Transformations::IDENTITY);
+        let mut reader = decoder.read_info()?;
+        let w = width as usize;
+        let mut bits = Vec::with_capacity((w * height as usize).min(INITIAL_RESERVE_PIXELS));
+        while let Some(row) = reader.next_row()? {
+            push_packed_row(row.data(), w, &mut bits);
+        }
+        let rows = bits.len() / w.max(1);
+        return Mask::new(width, height, bits).ok_or(MaskError::Truncated { rows, height });
     }
     let mut reader = decoder.read_info()?;
     let interlaced = reader.info().interlaced;
@@ -432,6 +474,46 @@ mod tests {
             write_mask(Vec::new(), &Mask::empty(0, 5)),
             Err(MaskError::EmptyMask { .. })
         ));
+    }
+
+    /// The pixels of a 1-bit grey PNG as the decoder expands them (each a byte, 0 or 255).
+    fn expanded_by_the_decoder(png: &[u8]) -> Vec<bool> {
+        let mut d = png::Decoder::new(Cursor::new(png));
+        d.set_transformations(Transformations::EXPAND);
+        let mut r = d.read_info().unwrap();
+        let mut buf = vec![0u8; r.output_buffer_size().unwrap()];
+        let info = r.next_frame(&mut buf).unwrap();
+        let (w, h) = (info.width as usize, info.height as usize);
+        let pixel = info.line_size / w;
+        buf.chunks_exact(info.line_size)
+            .take(h)
+            .flat_map(|row| row.chunks_exact(pixel).take(w).map(|p| p[0] != 0))
+            .collect()
+    }
+
+    #[test]
+    fn packed_one_bit_rows_match_the_decoders_expansion() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        for w in (1..=26).chain([63, 64, 65, 1921]) {
+            let h = 1 + w % 5;
+            let stride = (w as usize).div_ceil(8);
+            // Random bytes, padding bits included (a reader must ignore them).
+            let data: Vec<u8> = (0..stride * h as usize).map(|_| rng.gen()).collect();
+            // With a transparent grey value too: alpha never decides (the module docs).
+            for trns in [false, true] {
+                let png = encode_with(w, h, ColorType::Grayscale, BitDepth::One, &data, |e| {
+                    if trns {
+                        e.set_trns(vec![0, 1]);
+                    }
+                });
+                let got = read_mask(Cursor::new(&png[..])).unwrap();
+                assert_eq!(
+                    got.bits(),
+                    expanded_by_the_decoder(&png),
+                    "{w}x{h}, tRNS {trns}"
+                );
+            }
+        }
     }
 
     #[test]
