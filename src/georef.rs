@@ -39,7 +39,7 @@ use crate::shore::{
 use classify::{classify_points, ClassifyConfig, PointClass};
 use geo::orient::{Direction, Orient};
 use geo::{GeodesicArea, Polygon};
-use rasters::{build_rasters_beside, Rasters, RastersConfig, RastersError};
+use rasters::{build_rasters_beside, RasterInput, Rasters, RastersConfig, RastersError};
 
 /// Tuning of [`georeference`].
 #[derive(Debug, Clone)]
@@ -307,12 +307,16 @@ pub fn georeference_with_views(
         .raster_cell_size_m
         .unwrap_or_else(|| (m.paper.cell_size_m * 100.0).round().max(5.0) / 100.0);
     // The point classes are made while the rasters' gaps are filled.
+    let coastline_enu = coastline.multipolygon();
+    let input = RasterInput {
+        points_enu: &island.positions,
+        colors: island.colors.as_deref(),
+        frame: &frame,
+        coastline_enu: &coastline_enu,
+        height_datum_m: datum.offset_m,
+    };
     let (rasters, point_classes) = build_rasters_beside(
-        &island.positions,
-        island.colors.as_deref(),
-        &frame,
-        &coastline.multipolygon(),
-        datum.offset_m,
+        &input,
         &RastersConfig {
             cell_size_m: cell,
             crs: cfg.crs.clone(),

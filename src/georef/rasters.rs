@@ -157,16 +157,30 @@ pub fn build_rasters(
     height_datum_m: f64,
     cfg: &RastersConfig,
 ) -> Result<Rasters, RastersError> {
-    let (rasters, ()) = build_rasters_beside(
+    let input = RasterInput {
         points_enu,
         colors,
         frame,
         coastline_enu,
         height_datum_m,
-        cfg,
-        |_, _| (),
-    )?;
+    };
+    let (rasters, ()) = build_rasters_beside(&input, cfg, |_, _| ())?;
     Ok(rasters)
+}
+
+/// What [`build_rasters_beside`] builds the rasters from: the arguments of [`build_rasters`].
+#[derive(Debug, Clone, Copy)]
+pub struct RasterInput<'a> {
+    /// Island points, ENU metres of `frame`.
+    pub points_enu: &'a [[f32; 3]],
+    /// One colour a point, or none.
+    pub colors: Option<&'a [[u8; 3]]>,
+    /// The local frame of the points and the coastline.
+    pub frame: &'a LocalFrame,
+    /// The coastline, ENU metres of `frame`.
+    pub coastline_enu: &'a MultiPolygon<f64>,
+    /// Subtracted from every ellipsoidal height, metres.
+    pub height_datum_m: f64,
 }
 
 /// [`build_rasters`], running `beside` on the projected points ([`Rasters::points_xy`]) and the
@@ -175,13 +189,14 @@ pub fn build_rasters(
 ///
 /// ```
 /// use atoll::geodesy::{Geodetic, LocalFrame};
-/// use atoll::georef::rasters::{build_rasters_beside, RastersConfig};
+/// use atoll::georef::rasters::{build_rasters_beside, RasterInput, RastersConfig};
 /// use geo::{polygon, MultiPolygon};
 /// let frame = LocalFrame::new(Geodetic { latitude_deg: 40.6892, longitude_deg: -74.0445, height_m: 0.0 });
 /// // A 10 m square island (ENU metres) and 400 points on it, 2 m above the datum.
 /// let coast = MultiPolygon(vec![polygon![(x: -5.0, y: -5.0), (x: 5.0, y: -5.0), (x: 5.0, y: 5.0), (x: -5.0, y: 5.0)]]);
 /// let pts: Vec<[f32; 3]> = (0..400).map(|i| [(i % 20) as f32 * 0.5 - 4.75, (i / 20) as f32 * 0.5 - 4.75, 2.0]).collect();
-/// let (p, inside) = build_rasters_beside(&pts, None, &frame, &coast, 0.0, &RastersConfig::default(), |xy, footprint| {
+/// let input = RasterInput { points_enu: &pts, colors: None, frame: &frame, coastline_enu: &coast, height_datum_m: 0.0 };
+/// let (p, inside) = build_rasters_beside(&input, &RastersConfig::default(), |xy, footprint| {
 ///     // Points in UTM zone 18N metres that fall in a footprint cell.
 ///     xy.iter().filter(|q| footprint.spec.cell_of(q[0], q[1]).and_then(|(c, r)| footprint.get(c, r)) == Some(&1)).count()
 /// }).unwrap();
@@ -189,11 +204,7 @@ pub fn build_rasters(
 /// assert!(inside > 300);
 /// ```
 pub fn build_rasters_beside<R, F>(
-    points_enu: &[[f32; 3]],
-    colors: Option<&[[u8; 3]]>,
-    frame: &LocalFrame,
-    coastline_enu: &MultiPolygon<f64>,
-    height_datum_m: f64,
+    input: &RasterInput<'_>,
     cfg: &RastersConfig,
     beside: F,
 ) -> Result<(Rasters, R), RastersError>
@@ -201,6 +212,13 @@ where
     R: Send,
     F: FnOnce(&[[f64; 3]], &Raster<u8>) -> R + Send,
 {
+    let RasterInput {
+        points_enu,
+        colors,
+        frame,
+        coastline_enu,
+        height_datum_m,
+    } = *input;
     let s = cfg.cell_size_m;
     if !(s.is_finite() && s > 0.0) {
         return Err(RastersError::BadCellSize(s));
