@@ -151,21 +151,34 @@ pub fn read_mask<R: BufRead + Seek>(r: R) -> Result<Mask, MaskError> {
     if u64::from(width) * u64::from(height) > MAX_MASK_PIXELS {
         return Err(MaskError::TooLarge { width, height });
     }
+    // The masks' own format (1-bit grey, as written by `write_mask`) is read packed and
+    // unpacked here, 8 pixels a byte, instead of the decoder expanding each pixel to a byte
+    // first (a grey bit is set exactly where its expanded value is not 0).
     if packed {
-        // The masks' own format (1-bit grey, as written by `write_mask`): the packed rows are
-        // unpacked here, 8 pixels a byte, instead of the decoder expanding each pixel to a
-        // byte first (a grey bit is set exactly where its expanded value is not 0).
         decoder.set_transformations(Transformations::IDENTITY);
-        let mut reader = decoder.read_info()?;
-        let w = width as usize;
-        let mut bits = Vec::with_capacity((w * height as usize).min(INITIAL_RESERVE_PIXELS));
+    }
+    let mut reader = decoder.read_info()?;
+    let (w, h) = (width as usize, height as usize);
+    let mut bits = Vec::with_capacity((w * h).min(INITIAL_RESERVE_PIXELS));
+    if packed {
         while let Some(row) = reader.next_row()? {
             push_packed_row(row.data(), w, &mut bits);
         }
-        let rows = bits.len() / w.max(1);
-        return Mask::new(width, height, bits).ok_or(MaskError::Truncated { rows, height });
+    } else {
+        push_expanded_rows(&mut reader, width, height, &mut bits)?;
     }
-    let mut reader = decoder.read_info()?;
+    // A short stream is reported by the decoder; this guards the invariant all the same.
+    let rows = bits.len() / w.max(1);
+    Mask::new(width, height, bits).ok_or(MaskError::Truncated { rows, height })
+}
+
+/// Appends the pixels of every row `reader` decodes, expanded by the decoder, to `bits`.
+fn push_expanded_rows<R: BufRead + Seek>(
+    reader: &mut png::Reader<R>,
+    width: u32,
+    height: u32,
+    bits: &mut Vec<bool>,
+) -> Result<(), MaskError> {
     let interlaced = reader.info().interlaced;
     let (color, depth) = reader.output_color_type();
     let (samples, colours) = match color {
@@ -182,7 +195,6 @@ pub fn read_mask<R: BufRead + Seek>(r: R) -> Result<Mask, MaskError> {
     };
     let layout = (samples, colours, bytes);
     let (w, h) = (width as usize, height as usize);
-    let mut bits = Vec::with_capacity((w * h).min(INITIAL_RESERVE_PIXELS));
     if interlaced {
         // Adam7 rows arrive pass by pass: decode the whole frame (bounded by the pixel limit).
         let size = reader
@@ -191,17 +203,15 @@ pub fn read_mask<R: BufRead + Seek>(r: R) -> Result<Mask, MaskError> {
         let mut buf = vec![0u8; size];
         let info = reader.next_frame(&mut buf)?;
         for row in buf.chunks_exact(info.line_size.max(1)).take(h) {
-            push_row(row, w, layout, &mut bits);
+            push_row(row, w, layout, bits);
         }
     } else {
         // Row by row: memory grows only with rows that really decode.
         while let Some(row) = reader.next_row()? {
-            push_row(row.data(), w, layout, &mut bits);
+            push_row(row.data(), w, layout, bits);
         }
     }
-    // A short stream is reported by the decoder; this guards the invariant all the same.
-    let rows = bits.len() / w.max(1);
-    Mask::new(width, height, bits).ok_or(MaskError::Truncated { rows, height })
+    Ok(())
 }
 
 /// Reads the mask PNG at `path`; errors name the path.
