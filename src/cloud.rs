@@ -1,5 +1,6 @@
 //! Point clouds: positions and optional colours.
 
+pub mod cell_grid;
 pub mod kdtree;
 pub mod outliers;
 

@@ -1,9 +1,9 @@
-//! Mean horizontal nearest-neighbour spacing, exact, with the static 2-d tree of
-//! [`crate::cloud::kdtree`] (why a tree and not a grid hash or a crate: there).
-//! Queries run in parallel with rayon; the sum is taken in fixed chunks of the tree's order so
-//! the result does not depend on the thread count.
+//! Mean horizontal nearest-neighbour spacing, exact, through the cell grid of
+//! [`crate::cloud::cell_grid`] (the k-d tree of [`crate::cloud::kdtree`] where cells are
+//! crowded; why: there). Queries run in parallel with rayon; the sum is taken in fixed chunks of
+//! the input order so the result does not depend on the thread count.
 
-use crate::cloud::kdtree::KdTree;
+use crate::cloud::cell_grid::nearest_other_sq;
 use rayon::prelude::*;
 
 /// Points per summation chunk (fixed, so the floating-point sum is reproducible).
@@ -34,14 +34,9 @@ pub fn mean_nn_spacing_m(points: &[[f64; 2]]) -> Option<f64> {
     {
         return None;
     }
-    let tree = KdTree::build(points.to_vec());
-    let partial: Vec<f64> = (0..tree.len().div_ceil(SUM_CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            (c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(tree.len()))
-                .map(|i| tree.nearest_other_sq(i).sqrt())
-                .sum::<f64>()
-        })
+    let partial: Vec<f64> = nearest_other_sq(points)
+        .par_chunks(SUM_CHUNK)
+        .map(|chunk| chunk.iter().map(|d2| d2.sqrt()).sum::<f64>())
         .collect();
     let sum: f64 = partial.iter().sum();
     Some(sum / points.len() as f64)
