@@ -15,6 +15,9 @@ const TABLE_MAX_MEAN: usize = 256;
 pub(super) struct PoissonCounts {
     /// `cdf[n][k] = P(X ≤ k)` for `X ~ Poisson(n)`, up to where the tail is below 1e-16.
     cdf: Vec<Vec<f64>>,
+    /// `guide[n][j]`: the first `k` with `cdf[n][k] > j / cdf[n].len()`, where the inversion's
+    /// search starts (a guide table: a step or two instead of a binary search, the same draw).
+    guide: Vec<Vec<u32>>,
 }
 
 impl PoissonCounts {
@@ -36,11 +39,21 @@ impl PoissonCounts {
                 }
                 table
             })
+            .collect::<Vec<_>>();
+        let guide = cdf
+            .iter()
+            .map(|table| {
+                let len = table.len() as f64;
+                (0..table.len())
+                    .map(|j| table.partition_point(|&c| c <= j as f64 / len) as u32)
+                    .collect()
+            })
             .collect();
-        PoissonCounts { cdf }
+        PoissonCounts { cdf, guide }
     }
 
-    /// One Poisson(`n`) draw.
+    /// One Poisson(`n`) draw (inlined: it runs once a cell and replicate).
+    #[inline]
     pub fn sample<R: Rng>(&self, n: u32, rng: &mut R) -> u32 {
         if n == 0 {
             return 0;
@@ -48,7 +61,7 @@ impl PoissonCounts {
         match self.cdf.get(n as usize) {
             Some(table) => {
                 let u: f64 = rng.gen();
-                (table.partition_point(|&c| c <= u) as u32).min(table.len() as u32 - 1)
+                (inverse(table, &self.guide[n as usize], u) as u32).min(table.len() as u32 - 1)
             }
             None => match Poisson::new(f64::from(n)) {
                 Ok(d) => d.sample(rng).min(f64::from(u32::MAX)) as u32,
@@ -56,6 +69,22 @@ impl PoissonCounts {
             },
         }
     }
+}
+
+/// The first `k` with `table[k] > u` (`table.len()` when none), as `partition_point` finds it,
+/// starting from the guide entry of `u`'s slice of `[0, 1)`.
+#[inline]
+fn inverse(table: &[f64], guide: &[u32], u: f64) -> usize {
+    let j = ((u * table.len() as f64) as usize).min(guide.len() - 1);
+    let mut k = guide[j] as usize;
+    // `u * len` may round up into the next slice, whose guide can be one step too far.
+    while k > 0 && table[k - 1] > u {
+        k -= 1;
+    }
+    while k < table.len() && table[k] <= u {
+        k += 1;
+    }
+    k
 }
 
 /// The central percentile interval at `confidence` of `values` (sorted in place), moved so that
@@ -114,6 +143,38 @@ mod tests {
             assert!((var / nf - 1.0).abs() < 0.05, "n={n}: variance {var}");
         }
         assert_eq!(table.sample(0, &mut rng), 0);
+    }
+
+    #[test]
+    fn guided_inversion_finds_what_a_binary_search_finds() {
+        let table = PoissonCounts::new(256);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for (cdf, guide) in table.cdf.iter().zip(&table.guide) {
+            let len = cdf.len() as f64;
+            // Random draws, every table value and its neighbours, the slices' edges, 0 and 1⁻.
+            let mut us: Vec<f64> = (0..2000).map(|_| rng.gen()).collect();
+            // Neighbouring doubles of a positive value (f64::next_up is newer than our MSRV).
+            let around = |v: f64| {
+                let b = v.to_bits();
+                [
+                    v,
+                    f64::from_bits(b.saturating_sub(1)),
+                    f64::from_bits(b + 1),
+                ]
+            };
+            for &c in cdf {
+                us.extend(around(c));
+            }
+            us.extend((0..cdf.len()).flat_map(|j| around(j as f64 / len)));
+            us.extend([0.0, f64::from_bits(1.0f64.to_bits() - 1)]);
+            for u in us.into_iter().filter(|u| (0.0..1.0).contains(u)) {
+                assert_eq!(
+                    inverse(cdf, guide, u),
+                    cdf.partition_point(|&c| c <= u),
+                    "u {u}"
+                );
+            }
+        }
     }
 
     #[test]
