@@ -1,6 +1,6 @@
 //! A static, implicit, balanced k-d tree: exact nearest and k-nearest neighbour queries over
-//! points of `D` coordinates, for the mean spacing of the area rule ([`crate::area::mean_nn_spacing_m`]) and
-//! the outlier filter ([`crate::cloud::outliers`]).
+//! points of `D` coordinates, for the outlier filter ([`crate::cloud::outliers`]) and for the
+//! mean spacing of the area rule where its cell grid would not pay ([`crate::cloud::cell_grid`]).
 //!
 //! Why hand-written rather than `rstar` or `kiddo`: the outlier filter's eight neighbours of each
 //! of the 0.98 M island points of the 10 M-point bench scene took 5.3 s through `rstar`'s
