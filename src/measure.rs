@@ -464,7 +464,7 @@ pub fn measure(
             .collect()
     };
     // Two estimates at a time, side by side (their serial steps overlap): at most two islands'
-    // coordinates (16 bytes an island point each) and their trees alive.
+    // coordinates (16 bytes an island point each) and their neighbour searches alive.
     let (paper, robust) = rayon::join(
         || paper_area(&xy(&island_paper), &config.paper_area),
         || -> Result<_, AreaError> {

@@ -12,7 +12,7 @@
 //! [`MAX_SCANNED`] points. Either way every distance is the exact minimum, computed as the tree
 //! computes it.
 
-use crate::cloud::kdtree::KdTree;
+use crate::cloud::kdtree::{for_each_k_nearest, KdTree};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
@@ -57,18 +57,11 @@ pub fn nearest_other_sq(points: &[[f64; 2]]) -> Vec<f64> {
     }
 }
 
-/// Every point's nearest other point through the k-d tree, in input order.
+/// Every point's nearest other point through the k-d tree, in input order: the second of its two
+/// nearest stored points (the first is itself, at 0).
 fn by_tree(points: &[[f64; 2]]) -> Vec<f64> {
     let tree = KdTree::build(points.to_vec());
-    let in_tree_order: Vec<f64> = (0..tree.len())
-        .into_par_iter()
-        .map(|i| tree.nearest_other_sq(i))
-        .collect();
-    let mut out = vec![0.0; tree.len()];
-    for (i, d2) in in_tree_order.into_iter().enumerate() {
-        out[tree.point(i).1] = d2;
-    }
-    out
+    for_each_k_nearest(&tree, 2, |d2| d2.get(1).copied().unwrap_or(f64::INFINITY))
 }
 
 /// The mean over every `stride`-th point of its cell's count among those points, with cells

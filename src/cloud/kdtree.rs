@@ -1,4 +1,4 @@
-//! A static, implicit, balanced k-d tree: exact nearest and k-nearest neighbour queries over
+//! A static, implicit, balanced k-d tree: exact k-nearest neighbour queries over
 //! points of `D` coordinates, for the outlier filter ([`crate::cloud::outliers`]) and for the
 //! mean spacing of the area rule where its cell grid would not pay ([`crate::cloud::cell_grid`]).
 //!
@@ -108,44 +108,6 @@ impl<T: Scalar, const D: usize> KdTree<T, D> {
         (e.p, e.id as usize)
     }
 
-    /// Squared distance from the point at tree position `i` to its nearest other point (0 for an
-    /// exact copy; infinite when it is alone).
-    pub fn nearest_other_sq(&self, i: usize) -> T {
-        let q = self.pts[i].p;
-        // Neighbours in storage order are usually close: a good starting bound for pruning.
-        let mut best = T::INFINITY;
-        for j in [i.wrapping_sub(1), i + 1] {
-            if let Some(e) = self.pts.get(j) {
-                best = min(best, dist_sq(&q, &e.p));
-            }
-        }
-        self.nearest(0, self.pts.len(), 0, &q, i, &mut best);
-        best
-    }
-
-    fn nearest(&self, lo: usize, hi: usize, depth: usize, q: &[T; D], skip: usize, best: &mut T) {
-        if hi - lo <= LEAF_POINTS {
-            for (j, e) in self.pts[lo..hi].iter().enumerate() {
-                if lo + j != skip {
-                    *best = min(*best, dist_sq(q, &e.p));
-                }
-            }
-            return;
-        }
-        let mid = lo + (hi - lo) / 2;
-        let pivot = self.pts[mid].p;
-        if mid != skip {
-            *best = min(*best, dist_sq(q, &pivot));
-        }
-        let axis = depth % D;
-        let gap = q[axis] - pivot[axis];
-        let (near, far) = halves(gap, lo, mid, hi);
-        self.nearest(near.0, near.1, depth + 1, q, skip, best);
-        if gap * gap < *best {
-            self.nearest(far.0, far.1, depth + 1, q, skip, best);
-        }
-    }
-
     /// The `k` smallest squared distances from `q` to the tree's points (a stored point equal
     /// to `q` counts, at 0), ascending, in `out` (cleared first; fewer when the tree is smaller).
     pub fn k_nearest_sq(&self, q: [T; D], k: usize, out: &mut Vec<T>) {
@@ -209,15 +171,6 @@ fn offer<T: Scalar>(out: &mut Vec<T>, k: usize, d: T) {
     }
     let at = out.partition_point(|x| *x <= d);
     out.insert(at, d);
-}
-
-#[inline]
-fn min<T: Scalar>(a: T, b: T) -> T {
-    if b < a {
-        b
-    } else {
-        a
-    }
 }
 
 /// Squared distance, the squares added in axis order from zero (as `rstar` does).
@@ -350,16 +303,17 @@ mod tests {
         for i in 0..tree.len() {
             let (p, id) = tree.point(i);
             assert_eq!(p, pts[id]);
+        }
+        // The second of each point's two nearest stored points is its nearest other point.
+        let firsts = for_each_k_nearest(&tree, 2, |d2| d2[1]);
+        for (id, d) in firsts.iter().enumerate() {
             let brute = pts
                 .iter()
                 .enumerate()
                 .filter(|(j, _)| *j != id)
-                .map(|(_, o)| dist_sq(&p, o))
+                .map(|(_, o)| dist_sq(&pts[id], o))
                 .fold(f32::INFINITY, f32::min);
-            assert_eq!(tree.nearest_other_sq(i), brute, "point {id}");
-        }
-        let firsts = for_each_k_nearest(&tree, 2, |d2| d2[1]);
-        for (id, d) in firsts.iter().enumerate() {
+            assert_eq!(*d, brute, "point {id}");
             assert_eq!(*d, brute_k(&pts, pts[id], 2)[1], "point {id}");
         }
     }
@@ -371,7 +325,6 @@ mod tests {
         tree.k_nearest_sq([0.0, 0.0], 3, &mut out);
         assert!(out.is_empty() && tree.is_empty());
         let one = KdTree::build(vec![[2.0f64, 0.0]]);
-        assert_eq!(one.nearest_other_sq(0), f64::INFINITY);
         one.k_nearest_sq([0.0, 0.0], 3, &mut out);
         assert_eq!(out, [4.0]);
     }
