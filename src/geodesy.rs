@@ -181,6 +181,29 @@ impl LocalFrame {
     pub fn enu_to_geodetic(&self, p: &Vector3<f64>) -> Geodetic {
         Geodetic::from_ecef(&self.enu_to_ecef(p))
     }
+
+    /// The ENU z (metres) of the surface at geodetic height `height_m` above the point `(x, y)`
+    /// (ENU metres): the level surface follows the Earth's curvature, so it lies about
+    /// `(x² + y²) / 2R` below the frame's horizontal plane (7.8 cm at 1 km, 0.7 m at 3 km) when
+    /// the origin is at that height. Exact to well under a millimetre within 50 km of the origin
+    /// (three fixed-point steps through ECEF).
+    ///
+    /// ```
+    /// use atoll::geodesy::{Geodetic, LocalFrame};
+    /// // ENU frame at 40.69° N, 74.04° W, height 0 (GES altitude 0: mean sea level).
+    /// let f = LocalFrame::new(Geodetic { latitude_deg: 40.69, longitude_deg: -74.04, height_m: 0.0 });
+    /// let z = f.enu_z_at_height(1000.0, 0.0, 0.0);
+    /// assert!((z + 0.0785).abs() < 0.002, "{z}"); // the sea 1 km east is 7.8 cm below the plane
+    /// let g = f.enu_to_geodetic(&nalgebra::Vector3::new(1000.0, 0.0, z));
+    /// assert!(g.height_m.abs() < 1e-6);
+    /// ```
+    pub fn enu_z_at_height(&self, x: f64, y: f64, height_m: f64) -> f64 {
+        let mut z = height_m - self.origin.height_m;
+        for _ in 0..3 {
+            z -= self.enu_to_geodetic(&Vector3::new(x, y, z)).height_m - height_m;
+        }
+        z
+    }
 }
 
 #[cfg(test)]

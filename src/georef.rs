@@ -19,16 +19,21 @@
 
 pub mod classify;
 pub mod evidence;
+pub mod parts;
 pub mod rasters;
 pub mod sea;
+pub mod sea_level;
 
 pub use evidence::{judge_rings, verdict_from_counts, PointEvidence, RingEvidenceConfig};
+pub use parts::{orbit_centre, split_parts, Neighbour, PartsConfig};
 pub use sea::{sea_surface, SeaSurfaceConfig};
+pub use sea_level::{decide_sea_level, SeaLevel, SeaLevelConfig, SeaLevelSource, VerticalError};
 
 use crate::coastline::{
     divider_length, trace, Coastline, CoastlineConfig, CoastlineError, RingVerdict,
 };
 
+use crate::camera::Camera;
 use crate::cloud::outliers::{find_outliers, OutlierConfig, OutlierStats};
 use crate::crs::Crs;
 use crate::geodesy::{enu_polygon_to_lonlat, LocalFrame};
@@ -72,8 +77,12 @@ pub struct GeorefConfig {
     /// Re-deciding the band along the traced coastline by the masks ([`crate::shore`]) when the
     /// views are given ([`georeference_with_views`]); `None` keeps the traced coastline.
     pub shore: Option<ShoreConfig>,
-    /// Which points measure the sea surface, the datum of heights and of the shore's probes.
+    /// Which points measure the observed sea surface (the cross-check of the sea level).
     pub sea: SeaSurfaceConfig,
+    /// Which surface is the sea: the datum of heights and of the shore's probes.
+    pub sea_level: SeaLevelConfig,
+    /// Which traced parts are the island at the orbit's centre, which its neighbours.
+    pub parts: PartsConfig,
 }
 
 impl Default for GeorefConfig {
@@ -89,6 +98,8 @@ impl Default for GeorefConfig {
             trace_refinement: 2,
             shore: Some(ShoreConfig::default()),
             sea: SeaSurfaceConfig::default(),
+            sea_level: SeaLevelConfig::default(),
+            parts: PartsConfig::default(),
         }
     }
 }
@@ -107,12 +118,13 @@ pub enum GeorefError {
     Shore(#[from] ShoreError),
 }
 
-/// The height datum of the products.
+/// The observed sea surface ([`sea_surface`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeightDatum {
-    /// Height of the datum above the WGS 84 ellipsoid at the origin, metres.
+    /// Height of the observed sea above the frame's level surface of height 0 (the GES altitude
+    /// datum), metres.
     pub offset_m: f64,
-    /// Number of points it was measured on (0 when none qualified and the ellipsoid is used).
+    /// Number of points it was measured on (0 when none qualified).
     pub points: usize,
     /// Standard deviation of the medians of the sea points in eight sectors round the island,
     /// metres: how far the observed sea surface tilts or bends (the reconstruction's leftover
@@ -149,10 +161,16 @@ pub struct Products {
     pub geodesic_area_m2: f64,
     /// Geodesic length of all rings on the WGS 84 ellipsoid, metres.
     pub geodesic_perimeter_m: f64,
-    /// The observed sea surface, the datum of every height.
-    pub datum: HeightDatum,
-    /// Rasters (heights above `datum`, footprint, orthophoto) and the island points with heights
-    /// above `datum`; its `crs` is the CRS of every projected value here.
+    /// The sea level: the probes' surface and the datum of every height, with the observed sea
+    /// beside it.
+    pub sea_level: SeaLevel,
+    /// The point the orbit looks at (ENU metres), by which the island was told from its
+    /// neighbours.
+    pub orbit_centre_enu_m: Option<[f64; 2]>,
+    /// Other islands and the mainland's edge that the masks also call island, set apart.
+    pub neighbours: Vec<Neighbour>,
+    /// Rasters (heights above `sea_level`, footprint, orthophoto) and the island points with
+    /// heights above it; its `crs` is the CRS of every projected value here.
     pub rasters: Rasters,
     /// Colours of the island points, in the order of `rasters.points_xy`.
     pub island_colors: Option<Vec<[u8; 3]>>,
@@ -247,8 +265,74 @@ pub fn georeference_with_views(
     };
     let mut coastline = trace(&field, &coastline_cfg)?;
     clock.lap("trace");
-    let datum = sea_surface(m, &field, &coastline, &cfg.sea);
+    let frame = LocalFrame::new(m.origin);
+    let observed = sea_surface(m, &field, &coastline, &cfg.sea);
+    let centre = orbit_centre(&m.cameras, 0.0);
+    let sea_level = decide_sea_level(
+        &observed,
+        &VerticalError {
+            scale_rel_sd: m.interval.scale_rel_sd,
+            rmse_m: m.alignment.rmse_m,
+            camera_distance_m: camera_distance_m(&m.cameras, centre),
+        },
+        &cfg.sea_level,
+    );
+    if let Some(w) = &sea_level.warning {
+        log::warn!("{w}");
+    }
+    let sea_z = |x: f64, y: f64| sea_level.z_at(&frame, x, y);
     clock.lap("sea surface");
+    // Only the island the orbit looks at: the other parts' cells leave the field.
+    let (keep, neighbours) = split_parts(
+        &coastline,
+        centre.unwrap_or([0.0, 0.0]),
+        &m.cameras,
+        sea_level.height_m,
+        &frame,
+        &cfg.parts,
+    );
+    let mut island_flags = std::borrow::Cow::Borrowed(&m.island);
+    let field = if neighbours.is_empty() {
+        field
+    } else {
+        let apart = geo::MultiPolygon(
+            (0..coastline.islands.len())
+                .filter(|i| !keep.contains(i))
+                .map(|i| coastline.islands[i].polygon.clone())
+                .collect(),
+        );
+        let cells = parts::part_cells(&field, &apart, 2);
+        let mut field = field;
+        for (v, out) in field.data.iter_mut().zip(&cells) {
+            if *out {
+                *v = 0.0;
+            }
+        }
+        let spec = field.spec;
+        island_flags = std::borrow::Cow::Owned(
+            m.aligned_cloud
+                .positions
+                .iter()
+                .zip(&m.island)
+                .map(|(p, f)| {
+                    *f && spec
+                        .cell_of(f64::from(p[0]), f64::from(p[1]))
+                        .is_none_or(|(c, r)| !cells[spec.index(c, r)])
+                })
+                .collect(),
+        );
+        let mut k = 0;
+        coastline.islands.retain(|_| {
+            k += 1;
+            keep.contains(&(k - 1))
+        });
+        log::info!(
+            "{} part(s) of the masks' land set apart as neighbours ({:.0} m² in all)",
+            neighbours.len(),
+            neighbours.iter().map(|n| n.area_m2).sum::<f64>()
+        );
+        field
+    };
     let mut shore = None;
     let coastline_cfg = match (views, &cfg.shore) {
         (Some(views), Some(sc)) => {
@@ -256,7 +340,7 @@ pub fn georeference_with_views(
                 &field,
                 coastline.iso_level,
                 &coastline.multipolygon(),
-                datum.offset_m,
+                &sea_z,
                 views,
                 sc,
             )?;
@@ -278,7 +362,7 @@ pub fn georeference_with_views(
         &coastline,
         &PointEvidence {
             positions: &m.aligned_cloud.positions,
-            island: &m.island,
+            island: &island_flags,
             counts: &m.counts,
         },
         &cfg.rings,
@@ -289,12 +373,11 @@ pub fn georeference_with_views(
         shore_interval(
             coastline.area_m2(),
             r,
-            datum.sector_sd_m,
+            sea_level.sd_m,
             m.interval.confidence,
         )
     });
-    let frame = LocalFrame::new(m.origin);
-    let island = m.aligned_cloud.select(&m.island);
+    let island = m.aligned_cloud.select(&island_flags);
     let (island, outliers) = match &cfg.outliers {
         Some(oc) => {
             let (keep, stats) = find_outliers(&island.positions, oc);
@@ -313,7 +396,7 @@ pub fn georeference_with_views(
         colors: island.colors.as_deref(),
         frame: &frame,
         coastline_enu: &coastline_enu,
-        height_datum_m: datum.offset_m,
+        height_datum_m: sea_level.height_m,
     };
     let (rasters, point_classes) = build_rasters_beside(
         &input,
@@ -354,7 +437,9 @@ pub fn georeference_with_views(
         geodesic_perimeter_m: islands.iter().map(|i| i.geodesic_perimeter_m).sum(),
         coastline,
         islands,
-        datum,
+        sea_level,
+        orbit_centre_enu_m: centre,
+        neighbours,
         rasters,
         island_colors: island.colors,
         rings,
@@ -363,6 +448,22 @@ pub fn georeference_with_views(
         shore,
         shore_interval,
     })
+}
+
+/// Median distance of `cameras` from `centre` at sea level (ENU metres; from the origin when
+/// there is no centre).
+fn camera_distance_m(cameras: &[Camera], centre: Option<[f64; 2]>) -> f64 {
+    let [x, y] = centre.unwrap_or([0.0, 0.0]);
+    let mut d: Vec<f64> = cameras
+        .iter()
+        .map(|c| (c.pose.centre - nalgebra::Vector3::new(x, y, 0.0)).norm())
+        .filter(|d| d.is_finite())
+        .collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let mid = d.len() / 2;
+    *d.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// Wall time of each step of [`georeference_with_views`], logged at debug level (`-vv`).

@@ -7,7 +7,8 @@
 //! rendered by the exact GES cameras. This stage keeps the traced coastline as a first guess and
 //! re-decides a band of ground cells along it, on a lattice as fine as the masks' ground pixel:
 //!
-//! - each lattice node is a *probe* at sea level (the observed sea surface, in ENU metres);
+//! - each lattice node is a *probe* at sea level (by default the GES altitude datum's level
+//!   surface, [`crate::georef::SeaLevel`], curved with the Earth; ENU metres);
 //! - a frame votes on a probe when its camera looks at the probe from the sea side: its horizontal
 //!   bearing from the probe lies within [`ShoreConfig::max_bearing_deg`] of the traced
 //!   coastline's outward normal there. From that side nothing of the island stands between a
@@ -89,7 +90,7 @@ pub struct ShoreReport {
     pub step_m: f64,
     /// Half-width of the band, metres.
     pub band_m: f64,
-    /// Height of the probes (the sea surface), ENU metres.
+    /// Height of the probes (the sea surface) at the traced coastline's centroid, ENU metres.
     pub probe_height_m: f64,
     /// Probes in the band.
     pub probes: usize,
@@ -193,12 +194,13 @@ struct Probe {
     node: usize,
     x: f64,
     y: f64,
+    z: f64,
     normal: [f64; 2],
     traced_land: bool,
 }
 
 /// Re-decides the band along `coast` (the traced coastline of `field` at `level`, ENU metres) by
-/// the masks, with probes at height `sea_level_m`; returns the field to trace at 0.5 (the share of
+/// the masks, with probes on the sea surface `sea_z` (its ENU z at each x, y; metres); returns the field to trace at 0.5 (the share of
 /// a probe's views inside the mask in the band, 1 or 0 by the traced side elsewhere; ENU metres,
 /// on a lattice of [`ShoreReport::step_m`]) and what it did.
 ///
@@ -238,7 +240,7 @@ struct Probe {
 /// }
 /// let views = ShoreViews { cameras: &cams, masks: &masks };
 /// let cfg = ShoreConfig { step_m: Some(0.5), ..ShoreConfig::default() };
-/// let (fine, report) = refine_shore(&field, 0.5, &coast, 0.0, &views, &cfg).unwrap();
+/// let (fine, report) = refine_shore(&field, 0.5, &coast, &|_, _| 0.0, &views, &cfg).unwrap();
 /// // The masks put the shore back at x = 0: the node at x = 1.75 m is water again.
 /// let (c, r) = fine.spec.cell_of(1.75, 0.0).unwrap();
 /// assert!(fine.data[fine.spec.index(c, r)] < 0.5);
@@ -250,7 +252,7 @@ pub fn refine_shore(
     field: &Raster<f32>,
     level: f64,
     coast: &MultiPolygon<f64>,
-    sea_level_m: f64,
+    sea_z: &(dyn Fn(f64, f64) -> f64 + Sync),
     views: &ShoreViews<'_>,
     cfg: &ShoreConfig,
 ) -> Result<(Raster<f32>, ShoreReport), ShoreError> {
@@ -265,7 +267,7 @@ pub fn refine_shore(
     let extent_y = fs.rows as f64 * fs.cell_size_m;
     let mut step = cfg
         .step_m
-        .unwrap_or_else(|| ground_pixel_m(coast, sea_level_m, views.cameras))
+        .unwrap_or_else(|| ground_pixel_m(coast, sea_z, views.cameras))
         .max(cfg.min_step_m);
     while (extent_x / step).ceil() * (extent_y / step).ceil() > cfg.max_nodes as f64 {
         step *= 1.25;
@@ -282,7 +284,7 @@ pub fn refine_shore(
         fs.cell_of(x, y)
             .is_some_and(|(c, r)| f64::from(field.data[fs.index(c, r)]) >= level)
     };
-    let probes = band_probes(coast, &spec, band_m, &traced_land);
+    let probes = band_probes(coast, &spec, band_m, &traced_land, sea_z);
 
     let cos_max = cfg.max_bearing_deg.to_radians().cos();
     let frames = views.cameras.len();
@@ -301,10 +303,7 @@ pub fn refine_shore(
         let (pairs, frame_cot) = in_block
             .par_iter()
             .try_fold(zero, |(mut acc, mut fc), &frame| -> Result<_, ShoreError> {
-                fc.push((
-                    frame,
-                    vote_frame(&probes, views, frame, sea_level_m, cos_max, &mut acc)?,
-                ));
+                fc.push((frame, vote_frame(&probes, views, frame, cos_max, &mut acc)?));
                 Ok((acc, fc))
             })
             .try_reduce(zero, |(mut a, mut fa), (b, fb)| {
@@ -393,7 +392,12 @@ pub fn refine_shore(
         ShoreReport {
             step_m: step,
             band_m,
-            probe_height_m: sea_level_m,
+            probe_height_m: {
+                use geo::Centroid;
+                coast
+                    .centroid()
+                    .map_or(sea_z(0.0, 0.0), |c| sea_z(c.x(), c.y()))
+            },
             probes: probes.len(),
             probes_decided: decided_views.len(),
             median_views,
@@ -411,7 +415,6 @@ fn vote_frame(
     probes: &[Probe],
     views: &ShoreViews<'_>,
     frame: usize,
-    sea_level_m: f64,
     cos_max: f64,
     acc: &mut [[u32; 2]],
 ) -> Result<(f64, u64), ShoreError> {
@@ -426,7 +429,6 @@ fn vote_frame(
         pose: views.cameras[frame].pose,
     };
     let c = cam.pose.centre;
-    let rise = c.z - sea_level_m;
     let (mut cot_sum, mut cot_n) = (0.0, 0u64);
     for (p, a) in probes.iter().zip(acc.iter_mut()) {
         let (dx, dy) = (c.x - p.x, c.y - p.y);
@@ -434,10 +436,11 @@ fn vote_frame(
         if len <= 0.0 || (dx * p.normal[0] + dy * p.normal[1]) < cos_max * len {
             continue;
         }
-        let world = nalgebra::Vector3::new(p.x, p.y, sea_level_m);
+        let world = nalgebra::Vector3::new(p.x, p.y, p.z);
         if let Some((u, v, _)) = cam.project(&world, 0.0) {
             a[0] += u32::from(mask.get(u, v));
             a[1] += 1;
+            let rise = c.z - p.z;
             if rise > 0.0 {
                 cot_sum += len / rise;
                 cot_n += 1;
@@ -490,6 +493,7 @@ fn band_probes(
     spec: &GridSpec,
     band_m: f64,
     traced_land: &(dyn Fn(f64, f64) -> bool + Sync),
+    sea_z: &(dyn Fn(f64, f64) -> f64 + Sync),
 ) -> Vec<Probe> {
     let rings: Vec<&LineString<f64>> = coast
         .0
@@ -548,6 +552,7 @@ fn band_probes(
                 node,
                 x,
                 y,
+                z: sea_z(x, y),
                 normal: nearest.data,
                 traced_land: traced_land(x, y),
             })
@@ -555,14 +560,18 @@ fn band_probes(
         .collect()
 }
 
-/// The median ground size of one mask pixel at the coastline's centre (at `height_m`), over the
-/// cameras, metres: the distance to it over the focal length in pixels.
-fn ground_pixel_m(coast: &MultiPolygon<f64>, height_m: f64, cameras: &[Camera]) -> f64 {
+/// The median ground size of one mask pixel at the coastline's centre (on the sea surface
+/// `sea_z`), over the cameras, metres: the distance to it over the focal length in pixels.
+fn ground_pixel_m(
+    coast: &MultiPolygon<f64>,
+    sea_z: &(dyn Fn(f64, f64) -> f64 + Sync),
+    cameras: &[Camera],
+) -> f64 {
     use geo::Centroid;
     let Some(centre) = coast.centroid() else {
         return 0.5;
     };
-    let target = nalgebra::Vector3::new(centre.x(), centre.y(), height_m);
+    let target = nalgebra::Vector3::new(centre.x(), centre.y(), sea_z(centre.x(), centre.y()));
     let mut sizes: Vec<f64> = cameras
         .iter()
         .map(|c| (c.pose.centre - target).norm() / c.intrinsics.fy.max(1e-9))

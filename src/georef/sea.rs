@@ -1,5 +1,5 @@
-//! The observed sea surface: the datum of the products' heights and the height of the shore's
-//! probes ([`crate::shore`]).
+//! The observed sea surface: the cross-check of the sea level ([`super::sea_level`]; the datum
+//! of heights and the probes' height when `SeaLevelSource::Observed` is chosen).
 //!
 //! It is the median height of the reconstruction's points over open water: points at least
 //! [`SeaSurfaceConfig::clearance_m`] from the traced coastline and outside it. The points are
@@ -10,6 +10,9 @@
 //! level; by position the depth noise, symmetric along each ray, cancels in the median.
 
 mod median;
+
+/// Mean Earth radius, metres (IUGG).
+const EARTH_RADIUS_M: f64 = 6_371_008.8;
 
 use super::HeightDatum;
 use crate::coastline::Coastline;
@@ -37,15 +40,16 @@ impl Default for SeaSurfaceConfig {
 }
 
 /// The observed sea surface: the median height of the non-island points outside `coast` (the
-/// coastline traced on `field` at `coast.iso_level`) and at least `cfg.clearance_m` from it, in ENU
-/// metres at the origin (≈ ellipsoidal height). Falls back to the ellipsoid (0 m) when no point
+/// coastline traced on `field` at `coast.iso_level`) and at least `cfg.clearance_m` from it,
+/// metres above the frame's level surface through its origin (the GES altitude datum when the
+/// origin is at height 0; the Earth's curvature taken out). 0 m with no point when none
 /// qualifies.
 ///
 /// ```no_run
 /// # fn demo(m: &atoll::measure::Measurement, f: &atoll::raster::Raster<f32>, c: &atoll::coastline::Coastline) {
 /// use atoll::georef::{sea_surface, SeaSurfaceConfig};
 /// let sea = sea_surface(m, f, c, &SeaSurfaceConfig::default());
-/// println!("sea surface {:.2} m above the ellipsoid, from {} points", sea.offset_m, sea.points);
+/// println!("sea surface {:.2} m above the GES datum, from {} points", sea.offset_m, sea.points);
 /// # }
 /// ```
 pub fn sea_surface(
@@ -110,7 +114,15 @@ pub fn sea_surface(
         })
         .collect();
     let positions = &m.aligned_cloud.positions;
-    let mut medians = grouped_medians(&sector_of, SECTORS, |i| positions[i][2]);
+    // Heights above the frame's level surface through the origin, not ENU z: a sea point 2 km
+    // out lies 0.3 m below the frame's plane (d²/2R; the mean Earth radius is within 0.5 % of
+    // the local one, a millimetre here).
+    let height = |i: usize| {
+        let [x, y, z] = positions[i];
+        let r2 = f64::from(x).powi(2) + f64::from(y).powi(2);
+        (f64::from(z) + r2 / (2.0 * EARTH_RADIUS_M)) as f32
+    };
+    let mut medians = grouped_medians(&sector_of, SECTORS, height);
     drop(sector_of);
     let all = medians.pop().unwrap_or(GroupMedian {
         count: 0,

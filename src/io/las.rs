@@ -13,14 +13,17 @@
 //! hold them), the creation day and year are set ([`LasMeta::creation_date`]), and the CRS is an
 //! OGC WKT VLR (`LASF_Projection`, record 2112, described "OGC WKT coordinate system").
 //!
-//! **Vertical reference.** z is the height in metres above [`LasMeta::vertical`]'s observed sea
-//! surface (the WGS 84 ellipsoidal height without one). With a sea surface the WKT is a
-//! `COMPD_CS` of the UTM `PROJCS` and a `VERT_CS` named "height above the observed sea surface"
-//! (datum type 2000, "other", whose name gives the offset), and an `atoll` VLR (record
+//! **Vertical reference.** z is the height in metres above [`LasMeta::vertical`]'s sea surface,
+//! a level given in metres above mean sea level as Google Earth Studio's altitudes are (EGM96,
+//! per Google); without one z is the tracking's own height. With a sea surface the WKT is a
+//! `COMPD_CS` of the projected `PROJCS` and a `VERT_CS`: "EGM96 height" (EPSG:5773) when the sea
+//! surface is mean sea level itself, else a local "height above the water level" whose datum's
+//! name gives the level (datum type 2005, geoid-based). An `atoll` VLR (record
 //! [`VERTICAL_VLR_RECORD_ID`], described "vertical reference (JSON)") holds the same as JSON:
-//! `{"z": "height above the observed sea surface", "unit": "metre",
-//! "sea_surface_above_wgs84_ellipsoid_m": -32.5, "latitude_deg": 40.69, "longitude_deg": -74.05}`
-//! (ellipsoidal height = z + `sea_surface_above_wgs84_ellipsoid_m`).
+//! `{"z": "height above mean sea level (Google Earth Studio altitude datum, EGM96 per Google)",
+//! "unit": "metre", "sea_surface_above_mean_sea_level_m": 0.0, "latitude_deg": 40.69,
+//! "longitude_deg": -74.05}` (height above mean sea level = z +
+//! `sea_surface_above_mean_sea_level_m`).
 //!
 //! ```
 //! use atoll::io::las::{encode_las, LasCloud, LasCompression, LasMeta};
@@ -163,12 +166,12 @@ impl<'a> LasCloud<'a> {
     }
 }
 
-/// The surface z is measured from: an observed sea surface, at a height above the WGS 84
-/// ellipsoid measured near a position.
+/// The surface z is measured from: a water level at a height above mean sea level (the Google
+/// Earth Studio altitude datum, EGM96 per Google), near a position.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SeaSurface {
-    /// Height of the sea surface above the WGS 84 ellipsoid, metres.
-    pub above_ellipsoid_m: f64,
+    /// Height of the sea surface above mean sea level, metres (0: mean sea level itself).
+    pub above_msl_m: f64,
     /// Latitude where it was measured (the scene's origin), degrees (WGS 84).
     pub latitude_deg: f64,
     /// Longitude where it was measured, degrees (WGS 84).
@@ -254,44 +257,76 @@ impl LasMeta {
 ///
 /// ```
 /// use atoll::io::las::{las_wkt, LasMeta, SeaSurface};
-/// let sea = SeaSurface { above_ellipsoid_m: -32.5, latitude_deg: 40.69, longitude_deg: -74.05 };
+/// let sea = SeaSurface { above_msl_m: 0.0, latitude_deg: 40.69, longitude_deg: -74.05 };
 /// let wkt = las_wkt(&LasMeta { vertical: Some(sea), ..LasMeta::new(32618) }).unwrap();
 /// assert!(wkt.starts_with("COMPD_CS["));
-/// assert!(wkt.contains("VERT_CS[\"height above the observed sea surface\""));
+/// assert!(wkt.contains("VERT_CS[\"EGM96 height\"")); // EPSG:5773
+/// let tide = SeaSurface { above_msl_m: 0.8, ..sea }; // a water level 0.8 m above it
+/// let wkt = las_wkt(&LasMeta { vertical: Some(tide), ..LasMeta::new(32618) }).unwrap();
+/// assert!(wkt.contains("+0.800 m above mean sea level"));
 /// ```
 pub fn las_wkt(meta: &LasMeta) -> Result<String, LasError> {
     let crs = Crs::from_epsg(meta.epsg)?.for_products()?;
     let Some(sea) = meta.vertical else {
         return Ok(crs.wkt());
     };
-    if ![sea.above_ellipsoid_m, sea.latitude_deg, sea.longitude_deg]
+    if ![sea.above_msl_m, sea.latitude_deg, sea.longitude_deg]
         .iter()
         .all(|v| v.is_finite())
     {
         return Err(LasError::BadVertical(sea));
     }
+    const UNIT_UP: &str = "UNIT[\"metre\",1,AUTHORITY[\"EPSG\",\"9001\"]],AXIS[\"Up\",UP]";
+    if sea.above_msl_m == 0.0 {
+        return Ok(format!(
+            concat!(
+                "COMPD_CS[\"{name} + EGM96 height\",{projcs},",
+                "VERT_CS[\"EGM96 height\",",
+                "VERT_DATUM[\"EGM96 geoid\",2005,AUTHORITY[\"EPSG\",\"5171\"]],",
+                "{unit_up},AUTHORITY[\"EPSG\",\"5773\"]]]"
+            ),
+            name = crs.name(),
+            projcs = crs.wkt(),
+            unit_up = UNIT_UP,
+        ));
+    }
     Ok(format!(
         concat!(
-            "COMPD_CS[\"{name} + height above the observed sea surface\",{projcs},",
-            "VERT_CS[\"height above the observed sea surface\",",
-            "VERT_DATUM[\"observed sea surface, {off:+.3} m above the WGS 84 ellipsoid ",
-            "at {lat:.6},{lon:.6}\",2000],",
-            "UNIT[\"metre\",1,AUTHORITY[\"EPSG\",\"9001\"]],AXIS[\"Up\",UP]]]"
+            "COMPD_CS[\"{name} + height above the water level\",{projcs},",
+            "VERT_CS[\"height above the water level\",",
+            "VERT_DATUM[\"water level {off:+.3} m above mean sea level (EGM96 height) ",
+            "at {lat:.6},{lon:.6}\",2005],{unit_up}]]"
         ),
         name = crs.name(),
         projcs = crs.wkt(),
-        off = sea.above_ellipsoid_m,
+        off = sea.above_msl_m,
         lat = sea.latitude_deg,
         lon = sea.longitude_deg,
+        unit_up = UNIT_UP,
     ))
+}
+
+/// What z is, in words: the height above mean sea level, or above a water level given above it.
+///
+/// ```
+/// assert_eq!(atoll::io::las::height_words(0.0),
+///     "height above mean sea level (Google Earth Studio altitude datum, EGM96 per Google)");
+/// ```
+pub fn height_words(above_msl_m: f64) -> String {
+    const DATUM: &str = "Google Earth Studio altitude datum, EGM96 per Google";
+    if above_msl_m == 0.0 {
+        format!("height above mean sea level ({DATUM})")
+    } else {
+        format!("height above the water level {above_msl_m:+.2} m above mean sea level ({DATUM})")
+    }
 }
 
 /// The JSON of the vertical-reference VLR (see the module documentation).
 fn vertical_json(sea: &SeaSurface) -> Vec<u8> {
     serde_json::json!({
-        "z": "height above the observed sea surface",
+        "z": height_words(sea.above_msl_m),
         "unit": "metre",
-        "sea_surface_above_wgs84_ellipsoid_m": sea.above_ellipsoid_m,
+        "sea_surface_above_mean_sea_level_m": sea.above_msl_m,
         "latitude_deg": sea.latitude_deg,
         "longitude_deg": sea.longitude_deg,
     })
@@ -491,7 +526,7 @@ mod tests {
     }
 
     const SEA: SeaSurface = SeaSurface {
-        above_ellipsoid_m: 18.25,
+        above_msl_m: 18.25,
         latitude_deg: -41.2583,
         longitude_deg: 174.8676,
     };
@@ -544,11 +579,12 @@ mod tests {
         match m.vertical {
             Some(sea) => {
                 assert!(wkt.starts_with("COMPD_CS[") && wkt.contains("+18.250 m above"));
+                assert!(wkt.contains("height above the water level"), "{wkt}");
                 let json: serde_json::Value =
                     serde_json::from_slice(&vertical.unwrap().data).unwrap();
                 assert_eq!(
-                    json["sea_surface_above_wgs84_ellipsoid_m"].as_f64(),
-                    Some(sea.above_ellipsoid_m)
+                    json["sea_surface_above_mean_sea_level_m"].as_f64(),
+                    Some(sea.above_msl_m)
                 );
                 assert_eq!(json["latitude_deg"].as_f64(), Some(sea.latitude_deg));
             }
@@ -693,7 +729,7 @@ mod tests {
         ));
         let bad_sea = LasMeta {
             vertical: Some(SeaSurface {
-                above_ellipsoid_m: f64::NAN,
+                above_msl_m: f64::NAN,
                 ..SEA
             }),
             ..m

@@ -14,7 +14,7 @@ use crate::io::html::{
     default_method_notes, write_report_html, HtmlConfig, HtmlMap, HtmlReport, MapExtent,
 };
 use crate::io::las::{
-    encode_las, CreationDate, LasCloud, LasCompression, LasError, LasMeta, SeaSurface,
+    encode_las, height_words, CreationDate, LasCloud, LasCompression, LasError, LasMeta, SeaSurface,
 };
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::preview::{heightmap_png, preview_range, rgba_png, PreviewError};
@@ -99,7 +99,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
         ),
         "heightmap.tif" => (
             "heightmap",
-            "Heights above the observed sea surface, metres (COG)",
+            "Heights above the sea level of atoll:height_datum, metres (COG)",
             COG_TYPE,
             &["data"],
             projected,
@@ -313,9 +313,14 @@ pub fn write_stac(
             serde_json::json!(p.coastline.headline.ruler_m),
         ),
         (
-            "atoll:height_datum_offset_m",
-            serde_json::json!(p.datum.offset_m),
+            "atoll:height_datum",
+            serde_json::json!(height_words(p.sea_level.height_m)),
         ),
+        (
+            "atoll:height_datum_offset_m",
+            serde_json::json!(p.sea_level.height_m),
+        ),
+        ("atoll:sea_level", serde_json::json!(p.sea_level)),
     ];
     for (k, v) in props {
         properties.insert(k.to_string(), v);
@@ -463,7 +468,7 @@ pub fn write_products(
         }),
         heightmap_png: Some(height_png),
         height_range_m: preview_range(&r.height_m).map(|[lo, hi]| [f64::from(lo), f64::from(hi)]),
-        height_datum: "metres above the observed sea surface".to_string(),
+        height_datum: format!("metres, {}", height_words(p.sea_level.height_m)),
         residuals_m: m.alignment.residuals_m.clone(),
         dropped_frames: m.alignment.frames_dropped.clone(),
         ruler_table: coast
@@ -513,8 +518,9 @@ fn encode_rasters(p: &Products) -> Result<EncodedRasters, WriteProductsError> {
     let preview = |file: &'static str| move |source| WriteProductsError::Preview { file, source };
     let (tiffs, previews) = rayon::join(
         || {
-            let heights = GeoRaster::heights(&r.height_m, epsg)
-                .described(&["height above the observed sea surface"]);
+            let words = [height_words(p.sea_level.height_m)];
+            let words: [&str; 1] = [words[0].as_str()];
+            let heights = GeoRaster::heights(&r.height_m, epsg).described(&words);
             let heights_tif = tiff("heightmap.tif", heights)?;
             let footprint = GeoRaster::mask(&r.footprint, epsg)
                 .described(&["island footprint (1 inside the coastline, 0 outside)"]);
@@ -549,7 +555,7 @@ fn encode_rasters(p: &Products) -> Result<EncodedRasters, WriteProductsError> {
 }
 
 /// `island.laz`: the island points of `p` with their colours and ASPRS classes, in the
-/// products' CRS with the observed sea surface as vertical datum.
+/// products' CRS with the sea level as vertical datum (EGM96 height at the GES datum).
 fn encode_laz(p: &Products) -> Result<Vec<u8>, LasError> {
     let classes: Vec<u8> = p.point_classes.iter().map(|c| c.asprs()).collect();
     let cloud = LasCloud {
@@ -560,7 +566,7 @@ fn encode_laz(p: &Products) -> Result<Vec<u8>, LasError> {
     let las_meta = LasMeta {
         epsg: p.epsg(),
         vertical: Some(SeaSurface {
-            above_ellipsoid_m: p.datum.offset_m,
+            above_msl_m: p.sea_level.height_m,
             latitude_deg: p.frame.origin.latitude_deg,
             longitude_deg: p.frame.origin.longitude_deg,
         }),

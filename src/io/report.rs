@@ -206,7 +206,7 @@ pub struct ProductsReport {
     pub rows: usize,
     /// What heights are measured from.
     pub height_datum: String,
-    /// Height of that datum above the WGS 84 ellipsoid at the origin, metres.
+    /// Height of that datum above mean sea level (the GES altitude datum), metres.
     pub height_datum_offset_m: f64,
     /// Island cells holding points.
     pub cells_occupied: usize,
@@ -252,8 +252,8 @@ impl ProductsReport {
             cell_size_m: g.cell_size_m,
             cols: g.cols,
             rows: g.rows,
-            height_datum: "observed sea surface (median height of open-water points)".to_string(),
-            height_datum_offset_m: p.datum.offset_m,
+            height_datum: crate::io::las::height_words(p.sea_level.height_m),
+            height_datum_offset_m: p.sea_level.height_m,
             cells_occupied: p.rasters.occupied_cells,
             cells_filled: p.rasters.filled_cells,
             outliers: p.outliers.as_ref().map(|(cfg, stats)| OutliersReport {
@@ -363,6 +363,14 @@ pub struct Report {
     pub timings_s: TimingsReport,
     /// Input paths and sizes.
     pub inputs: Inputs,
+    /// The sea level the shore's probes and the heights used, the GES datum and the observed
+    /// sea beside each other, when products were made.
+    pub sea_level: Option<crate::georef::SeaLevel>,
+    /// The point the orbit looks at, ENU metres: the island measured is the one that holds it.
+    pub orbit_centre_enu_m: Option<[f64; 2]>,
+    /// Other islands and the mainland's edge the masks also call island, left out of `area_m2`
+    /// and every coastline product (empty when none, or when kept on request).
+    pub neighbours: Vec<crate::georef::Neighbour>,
     /// The coastline, when products were made.
     pub coastline: Option<CoastlineReport>,
     /// Geodesic area and perimeter of the WGS 84 coastline, when products were made.
@@ -520,6 +528,9 @@ impl Report {
                 total: timings.total_s,
             },
             inputs,
+            sea_level: outline.map(|p| p.sea_level.clone()),
+            orbit_centre_enu_m: outline.and_then(|p| p.orbit_centre_enu_m),
+            neighbours: outline.map_or_else(Vec::new, |p| p.neighbours.clone()),
             coastline: outline
                 .map(|p| CoastlineReport::new(&p.coastline, &p.rings, p.shore.as_ref())),
             geodesic: outline.map(|p| GeodesicReport {

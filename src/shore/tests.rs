@@ -110,8 +110,15 @@ fn disc_field(radius: f64) -> Raster<f32> {
 /// The area traced at 0.5 on the refined field, m².
 fn refined_area(cfg: &ShoreConfig, views: &ShoreViews<'_>) -> (f64, ShoreReport) {
     let traced = 63.0;
-    let (fine, report) =
-        refine_shore(&disc_field(traced), 0.5, &disc(traced), 0.0, views, cfg).unwrap();
+    let (fine, report) = refine_shore(
+        &disc_field(traced),
+        0.5,
+        &disc(traced),
+        &|_, _| 0.0,
+        views,
+        cfg,
+    )
+    .unwrap();
     let coast = trace(&fine, &CoastlineConfig::default()).unwrap();
     (coast.multipolygon().unsigned_area(), report)
 }
@@ -180,7 +187,7 @@ fn refuses_cameras_and_masks_that_disagree() {
         &disc_field(63.0),
         0.5,
         &disc(63.0),
-        0.0,
+        &|_, _| 0.0,
         &views,
         &ShoreConfig::default(),
     );

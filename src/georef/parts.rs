@@ -1,0 +1,231 @@
+//! Only the island at the orbit's centre: the parts of a traced coastline that are another
+//! island (a neighbour in view and in the masks) or the mainland's edge are set apart.
+//!
+//! A GES orbit keeps its point of interest at the image centre, so the island to measure is the
+//! one the cameras look at ([`orbit_centre`]: where their optical axes meet the sea). The part of
+//! the first traced coastline that holds that point is the island, with every part within
+//! [`PartsConfig::join_gap_m`] of it (islets and piers the trace broke off); a part that runs
+//! off the frame's border in most of the views that see it (the mainland's edge) is never the
+//! island. Every other part is a [`Neighbour`]: its cells are taken out of the field before the
+//! shore is refined, so it is in no product and no area. Pure computation.
+
+use crate::camera::Camera;
+use crate::coastline::Coastline;
+use crate::geodesy::LocalFrame;
+use crate::raster::Raster;
+use geo::{Area, Centroid, Contains, Distance, Euclidean, MultiPolygon, Point, Polygon};
+use nalgebra::Vector3;
+
+/// Tuning of [`split_parts`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartsConfig {
+    /// Keep every part as the island's (no neighbours set apart).
+    pub include_neighbours: bool,
+    /// Parts nearer than this to the island's own part are the island's, metres (default 25).
+    pub join_gap_m: f64,
+    /// A part that crosses the frame's border in more than this share of the frames that see
+    /// it is land beyond the view (default 0.5): never the island.
+    pub max_border_share: f64,
+}
+
+impl Default for PartsConfig {
+    fn default() -> Self {
+        PartsConfig {
+            include_neighbours: false,
+            join_gap_m: 25.0,
+            max_border_share: 0.5,
+        }
+    }
+}
+
+/// Another island, or the mainland's edge, that the masks also call island.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Neighbour {
+    /// Area of its traced part, m² (planar, local ENU).
+    pub area_m2: f64,
+    /// Its centroid, ENU metres.
+    pub centre_enu_m: [f64; 2],
+    /// Its centroid, WGS 84 longitude and latitude, degrees.
+    pub centre_lonlat_deg: [f64; 2],
+    /// Shortest distance from the island's outline to its outline, metres.
+    pub distance_m: f64,
+    /// Frames whose view holds some of its outline.
+    pub frames_seen: usize,
+    /// Share of those frames in which its outline runs off the frame's border (near 1 for the
+    /// mainland's edge).
+    pub border_share: f64,
+}
+
+/// The point the cameras look at: the median, in x and in y, of where their optical axes meet
+/// the plane `z = sea_z_m` (ENU metres); `None` when no axis points down to it.
+///
+/// ```
+/// use atoll::camera::{Camera, Intrinsics, Pose};
+/// use atoll::georef::orbit_centre;
+/// use nalgebra::{Matrix3, Vector3};
+/// // Eight cameras on a 500 m circle round (30, -20), 300 m up, looking at it.
+/// let target = Vector3::new(30.0, -20.0, 0.0);
+/// let cams: Vec<Camera> = (0..8).map(|k| {
+///     let a = k as f64 * std::f64::consts::FRAC_PI_4;
+///     let centre = target + Vector3::new(500.0 * a.cos(), 500.0 * a.sin(), 300.0);
+///     let f = (target - centre).normalize();
+///     let r = f.cross(&Vector3::z()).normalize();
+///     Camera { intrinsics: Intrinsics::from_vertical_fov(40.0, 640, 360),
+///              pose: Pose { rotation: Matrix3::from_columns(&[r, f.cross(&r), f]), centre } }
+/// }).collect();
+/// let c = orbit_centre(&cams, 0.0).unwrap();
+/// assert!((c[0] - 30.0).abs() < 1e-6 && (c[1] + 20.0).abs() < 1e-6); // ENU metres
+/// ```
+pub fn orbit_centre(cameras: &[Camera], sea_z_m: f64) -> Option<[f64; 2]> {
+    let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = cameras
+        .iter()
+        .filter_map(|c| {
+            let axis = c.pose.rotation.column(2).into_owned();
+            let t = (sea_z_m - c.pose.centre.z) / axis.z;
+            (axis.z < 0.0 && t.is_finite() && t > 0.0).then(|| {
+                let p = c.pose.centre + axis * t;
+                (p.x, p.y)
+            })
+        })
+        .unzip();
+    if xs.is_empty() {
+        return None;
+    }
+    Some([median(&mut xs), median(&mut ys)])
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The parts of `coast` split into the island's (their indices in `coast.islands`) and the
+/// neighbours: the island is the part holding `centre` (ENU metres; the nearest part when none
+/// holds it), never one that runs off the frame in most views (`cameras`, the sea at `sea_z_m`),
+/// with every part within [`PartsConfig::join_gap_m`] of it.
+///
+/// ```
+/// use atoll::coastline::{trace, CoastlineConfig};
+/// use atoll::geodesy::{Geodetic, LocalFrame};
+/// use atoll::georef::{split_parts, PartsConfig};
+/// use atoll::raster::{GridSpec, Raster};
+/// // Two 20 m squares 100 m apart on a 1 m grid (ENU metres); the orbit looks at the first.
+/// let spec = GridSpec { origin_x_m: -50.0, origin_y_m: -50.0, cell_size_m: 1.0, cols: 200, rows: 100 };
+/// let mut field = Raster::filled(spec, 0.0f32);
+/// for r in 40..60 { for c in (40..60).chain(160..180) { field.data[spec.index(c, r)] = 1.0; } }
+/// let coast = trace(&field, &CoastlineConfig { iso_level: 0.5, ..CoastlineConfig::default() }).unwrap();
+/// let frame = LocalFrame::new(Geodetic { latitude_deg: 40.69, longitude_deg: -74.04, height_m: 0.0 });
+/// let (keep, neighbours) = split_parts(&coast, [0.0, 0.0], &[], 0.0, &frame, &PartsConfig::default());
+/// assert_eq!(keep.len(), 1);
+/// assert_eq!(neighbours.len(), 1);
+/// assert!((neighbours[0].distance_m - 100.0).abs() < 1.5); // metres between the outlines
+/// ```
+pub fn split_parts(
+    coast: &Coastline,
+    centre: [f64; 2],
+    cameras: &[Camera],
+    sea_z_m: f64,
+    frame: &LocalFrame,
+    cfg: &PartsConfig,
+) -> (Vec<usize>, Vec<Neighbour>) {
+    let parts: Vec<&Polygon<f64>> = coast.islands.iter().map(|i| &i.polygon).collect();
+    if cfg.include_neighbours || parts.len() < 2 {
+        return ((0..parts.len()).collect(), Vec::new());
+    }
+    let views: Vec<(usize, f64)> = parts
+        .iter()
+        .map(|p| border_views(p, cameras, sea_z_m))
+        .collect();
+    let beyond_view = |i: usize| views[i].0 > 0 && views[i].1 > cfg.max_border_share;
+    let poi = Point::new(centre[0], centre[1]);
+    let main = (0..parts.len())
+        .filter(|&i| !beyond_view(i))
+        .min_by(|&a, &b| {
+            let d = |i: usize| {
+                if parts[i].contains(&poi) {
+                    0.0
+                } else {
+                    Euclidean::distance(&poi, parts[i])
+                }
+            };
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap_or(0);
+    let mut keep = Vec::new();
+    let mut neighbours = Vec::new();
+    for (i, p) in parts.iter().enumerate() {
+        let gap = if i == main {
+            0.0
+        } else {
+            Euclidean::distance(*p, parts[main])
+        };
+        if i == main || (gap < cfg.join_gap_m && !beyond_view(i)) {
+            keep.push(i);
+            continue;
+        }
+        let c = p.centroid().map_or(centre, |c| [c.x(), c.y()]);
+        let g = frame.enu_to_geodetic(&Vector3::new(c[0], c[1], sea_z_m));
+        neighbours.push(Neighbour {
+            area_m2: p.unsigned_area(),
+            centre_enu_m: c,
+            centre_lonlat_deg: [g.longitude_deg, g.latitude_deg],
+            distance_m: gap,
+            frames_seen: views[i].0,
+            border_share: views[i].1,
+        });
+    }
+    (keep, neighbours)
+}
+
+/// How many frames see some of `part`'s exterior (at the sea's height), and the share of them
+/// in which some of it falls outside the frame or behind the camera.
+fn border_views(part: &Polygon<f64>, cameras: &[Camera], sea_z_m: f64) -> (usize, f64) {
+    let ring = &part.exterior().0;
+    let step = (ring.len() / 256).max(1);
+    let (mut seen, mut crossing) = (0usize, 0usize);
+    for cam in cameras {
+        let (mut inside, mut outside) = (false, false);
+        for c in ring.iter().step_by(step) {
+            match cam.project(&Vector3::new(c.x, c.y, sea_z_m), 0.0) {
+                Some(_) => inside = true,
+                None => outside = true,
+            }
+        }
+        if inside {
+            seen += 1;
+            crossing += usize::from(outside);
+        }
+    }
+    let share = if seen > 0 {
+        crossing as f64 / seen as f64
+    } else {
+        0.0
+    };
+    (seen, share)
+}
+
+/// The cells of `field` (ENU metres) inside `parts`, grown by `grow` cells: where a set-apart
+/// part's land lies.
+pub fn part_cells(field: &Raster<f32>, parts: &MultiPolygon<f64>, grow: usize) -> Vec<bool> {
+    let fp = super::rasters::footprint::rasterize(parts, field.spec);
+    let spec = field.spec;
+    let mut out = vec![false; spec.len()];
+    for r in 0..spec.rows {
+        for c in 0..spec.cols {
+            if fp.data[spec.index(c, r)] == 0 {
+                continue;
+            }
+            for rr in r.saturating_sub(grow)..(r + grow + 1).min(spec.rows) {
+                for cc in c.saturating_sub(grow)..(c + grow + 1).min(spec.cols) {
+                    out[spec.index(cc, rr)] = true;
+                }
+            }
+        }
+    }
+    out
+}
