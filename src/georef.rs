@@ -283,7 +283,7 @@ pub fn georeference_with_views(
     let sea_z = |x: f64, y: f64| sea_level.z_at(&frame, x, y);
     clock.lap("sea surface");
     // Only the island the orbit looks at: the other parts' cells leave the field.
-    let (keep, neighbours) = split_parts(
+    let (keep, mut neighbours) = split_parts(
         &coastline,
         centre.unwrap_or([0.0, 0.0]),
         &m.cameras,
@@ -352,6 +352,23 @@ pub fn georeference_with_views(
             };
             clock.lap("shore refinement");
             coastline = trace(&fine, &refined_cfg)?;
+            // The masks may have drawn land the first trace did not hold: only the island's.
+            let (keep, more) = split_parts(
+                &coastline,
+                centre.unwrap_or([0.0, 0.0]),
+                &m.cameras,
+                sea_level.height_m,
+                &frame,
+                &cfg.parts,
+            );
+            if !more.is_empty() {
+                let mut k = 0;
+                coastline.islands.retain(|_| {
+                    k += 1;
+                    keep.contains(&(k - 1))
+                });
+                neighbours.extend(more);
+            }
             clock.lap("trace refined");
             shore = Some(report);
             refined_cfg

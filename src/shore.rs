@@ -56,6 +56,12 @@ pub struct ShoreConfig {
     /// Shift of the 0.5 share for the segmentation part of the interval (default 0.08, as the
     /// points' rule margin, [`crate::interval::IntervalConfig::rule_margin`]).
     pub share_margin: f64,
+    /// How far beyond the band the lattice may grow where the masks call the band's outer edge
+    /// land (a pier or a shore the points missed), metres (default 160; 0: the band is all).
+    pub max_growth_m: f64,
+    /// Length of outer edge, metres, that the masks must call land for the band to grow there
+    /// (default 2: a few mask pixels, not one stray probe).
+    pub min_growth_edge_m: f64,
 }
 
 impl Default for ShoreConfig {
@@ -70,6 +76,8 @@ impl Default for ShoreConfig {
             max_nodes: 40_000_000,
             jackknife_blocks: 10,
             share_margin: 0.08,
+            max_growth_m: 160.0,
+            min_growth_edge_m: 2.0,
         }
     }
 }
@@ -90,6 +98,11 @@ pub struct ShoreReport {
     pub step_m: f64,
     /// Half-width of the band, metres.
     pub band_m: f64,
+    /// Probes added beyond the band where the masks called its outer edge land
+    /// ([`ShoreConfig::max_growth_m`]).
+    pub grown_probes: usize,
+    /// How far beyond the band the growth reached, metres (0: none).
+    pub grown_m: f64,
     /// Height of the probes (the sea surface) at the traced coastline's centroid, ENU metres.
     pub probe_height_m: f64,
     /// Probes in the band.
@@ -138,7 +151,8 @@ pub struct ShoreInterval {
 ///
 /// ```
 /// use atoll::shore::{shore_interval, ShoreReport};
-/// let r = ShoreReport { step_m: 0.5, band_m: 6.0, probe_height_m: 0.0, probes: 1000,
+/// let r = ShoreReport { step_m: 0.5, band_m: 6.0, grown_probes: 0, grown_m: 0.0,
+///     probe_height_m: 0.0, probes: 1000,
 ///     probes_decided: 1000, median_views: 30, probes_flipped: 10, frames_sd_m2: 30.0,
 ///     segmentation_sd_m2: 40.0, area_per_height_m2_per_m: 1500.0 };
 /// let i = shore_interval(10_000.0, &r, 0.0, 0.95);
@@ -284,48 +298,29 @@ pub fn refine_shore(
         fs.cell_of(x, y)
             .is_some_and(|(c, r)| f64::from(field.data[fs.index(c, r)]) >= level)
     };
-    let probes = band_probes(coast, &spec, band_m, &traced_land, sea_z);
+    let segments = coast_segments(coast);
+    let mut probes = band_probes(&segments, &spec, band_m, &traced_land, sea_z);
+    let tree = RTree::bulk_load(segments);
 
     let cos_max = cfg.max_bearing_deg.to_radians().cos();
     let frames = views.cameras.len();
     let blocks = cfg.jackknife_blocks.clamp(1, frames.max(1));
-    let block_of = |frame: usize| frame * blocks / frames.max(1);
-    // Per probe: island votes and votes in all, then the same per block of frames; and per
-    // probe the votes' summed cotangent of elevation.
     let width = 2 + 2 * blocks;
-    // One block of frames at a time, its frames in parallel, each worker with one pair of counts
-    // a probe (8 bytes): the scratch is a few workers' pairs, not a per-block table each.
-    let mut all = vec![0u32; probes.len() * width];
-    let mut cot = vec![(0.0, 0u64); frames];
-    for b in 0..blocks {
-        let in_block: Vec<usize> = (0..frames).filter(|&f| block_of(f) == b).collect();
-        let zero = || (vec![[0u32; 2]; probes.len()], Vec::new());
-        let (pairs, frame_cot) = in_block
-            .par_iter()
-            .try_fold(zero, |(mut acc, mut fc), &frame| -> Result<_, ShoreError> {
-                fc.push((frame, vote_frame(&probes, views, frame, cos_max, &mut acc)?));
-                Ok((acc, fc))
-            })
-            .try_reduce(zero, |(mut a, mut fa), (b, fb)| {
-                for (x, y) in a.iter_mut().zip(&b) {
-                    x[0] += y[0];
-                    x[1] += y[1];
-                }
-                fa.extend(fb);
-                Ok((a, fa))
-            })?;
-        for (frame, c) in frame_cot {
-            cot[frame] = c;
-        }
-        for (v, p) in all.chunks_exact_mut(width).zip(&pairs) {
-            v[0] += p[0];
-            v[1] += p[1];
-            v[2 + 2 * b] = p[0];
-            v[3 + 2 * b] = p[1];
-        }
-    }
-    // Summed in frame order, so the result does not depend on how the frames were split.
-    let tally = Tally { votes: all, cot };
+    let mut tally = tally_votes(&probes, views, cos_max, blocks)?;
+    // Where the masks call land at the band's outer edge, the band grows there.
+    let growth = grow::grow_band(
+        &mut probes,
+        &mut tally,
+        &grow::Frontier {
+            spec: &spec,
+            tree: &tree,
+            band_m,
+            traced_land: &traced_land,
+            sea_z,
+        },
+        |p: &[Probe]| tally_votes(p, views, cos_max, blocks),
+        cfg,
+    )?;
     let votes: Vec<&[u32]> = tally.votes.chunks_exact(width).collect();
 
     let mut data: Vec<f32> = (0..spec.len())
@@ -392,6 +387,8 @@ pub fn refine_shore(
         ShoreReport {
             step_m: step,
             band_m,
+            grown_probes: growth.probes,
+            grown_m: growth.reach_m,
             probe_height_m: {
                 use geo::Centroid;
                 coast
@@ -450,6 +447,53 @@ fn vote_frame(
     Ok((cot_sum, cot_n))
 }
 
+/// The votes of `probes` in every frame of `views` that sees them from the sea side: one block of
+/// frames at a time, its frames in parallel, each worker with one pair of counts a probe (8 bytes),
+/// so the scratch is a few workers' pairs, not a per-block table each. Summed in frame order, so
+/// the result does not depend on how the frames were split.
+fn tally_votes(
+    probes: &[Probe],
+    views: &ShoreViews<'_>,
+    cos_max: f64,
+    blocks: usize,
+) -> Result<Tally, ShoreError> {
+    let frames = views.cameras.len();
+    let block_of = |frame: usize| frame * blocks / frames.max(1);
+    // Per probe: island votes and votes in all, then the same per block of frames; and per
+    // frame the votes' summed cotangent of elevation.
+    let width = 2 + 2 * blocks;
+    let mut all = vec![0u32; probes.len() * width];
+    let mut cot = vec![(0.0, 0u64); frames];
+    for b in 0..blocks {
+        let in_block: Vec<usize> = (0..frames).filter(|&f| block_of(f) == b).collect();
+        let zero = || (vec![[0u32; 2]; probes.len()], Vec::new());
+        let (pairs, frame_cot) = in_block
+            .par_iter()
+            .try_fold(zero, |(mut acc, mut fc), &frame| -> Result<_, ShoreError> {
+                fc.push((frame, vote_frame(probes, views, frame, cos_max, &mut acc)?));
+                Ok((acc, fc))
+            })
+            .try_reduce(zero, |(mut a, mut fa), (b, fb)| {
+                for (x, y) in a.iter_mut().zip(&b) {
+                    x[0] += y[0];
+                    x[1] += y[1];
+                }
+                fa.extend(fb);
+                Ok((a, fa))
+            })?;
+        for (frame, c) in frame_cot {
+            cot[frame] = c;
+        }
+        for (v, p) in all.chunks_exact_mut(width).zip(&pairs) {
+            v[0] += p[0];
+            v[1] += p[1];
+            v[2 + 2 * b] = p[0];
+            v[3 + 2 * b] = p[1];
+        }
+    }
+    Ok(Tally { votes: all, cot })
+}
+
 /// The votes of every probe, summed over frames.
 struct Tally {
     /// Per probe `2 + 2·blocks` counts: island votes and votes, then the same for each block.
@@ -486,21 +530,18 @@ fn jackknife_sd(votes: &[&[u32]], blocks: usize, min_views: u32) -> f64 {
     ((n - 1.0) / n * counts.iter().map(|c| (c - mean).powi(2)).sum::<f64>()).sqrt()
 }
 
-/// The lattice nodes within `band_m` of the coastline's rings, with the outward normal of the
-/// nearest ring segment (land is on the left of every ring, exterior and hole alike).
-fn band_probes(
-    coast: &MultiPolygon<f64>,
-    spec: &GridSpec,
-    band_m: f64,
-    traced_land: &(dyn Fn(f64, f64) -> bool + Sync),
-    sea_z: &(dyn Fn(f64, f64) -> f64 + Sync),
-) -> Vec<Probe> {
+/// A segment of the coastline's rings with its outward normal (land is on the left of every
+/// ring, exterior and hole alike).
+type Segment = GeomWithData<Line<[f64; 2]>, [f64; 2]>;
+
+/// Every ring segment of `coast` with its outward normal.
+fn coast_segments(coast: &MultiPolygon<f64>) -> Vec<Segment> {
     let rings: Vec<&LineString<f64>> = coast
         .0
         .iter()
         .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
         .collect();
-    let segments: Vec<GeomWithData<Line<[f64; 2]>, [f64; 2]>> = rings
+    rings
         .iter()
         .flat_map(|r| r.lines())
         .filter_map(|l| {
@@ -513,11 +554,41 @@ fn band_probes(
                 )
             })
         })
-        .collect();
+        .collect()
+}
+
+/// The probe at lattice node `node`, with the outward normal of the nearest segment of `tree`.
+fn probe_at(
+    node: usize,
+    spec: &GridSpec,
+    tree: &RTree<Segment>,
+    traced_land: &(dyn Fn(f64, f64) -> bool + Sync),
+    sea_z: &(dyn Fn(f64, f64) -> f64 + Sync),
+) -> Option<Probe> {
+    let [x, y] = spec.cell_centre(node % spec.cols, node / spec.cols);
+    let nearest = tree.nearest_neighbor(&[x, y])?;
+    Some(Probe {
+        node,
+        x,
+        y,
+        z: sea_z(x, y),
+        normal: nearest.data,
+        traced_land: traced_land(x, y),
+    })
+}
+
+/// The lattice nodes within `band_m` of the coastline's `segments`, as probes.
+fn band_probes(
+    segments: &[Segment],
+    spec: &GridSpec,
+    band_m: f64,
+    traced_land: &(dyn Fn(f64, f64) -> bool + Sync),
+    sea_z: &(dyn Fn(f64, f64) -> f64 + Sync),
+) -> Vec<Probe> {
     // Every node within the band of some segment (its box widened by the band), once.
     let mut nodes: HashSet<usize> = HashSet::new();
     let s = spec.cell_size_m;
-    for seg in &segments {
+    for seg in segments {
         let (a, b) = (seg.geom().from, seg.geom().to);
         let c0 = ((a[0].min(b[0]) - band_m - spec.origin_x_m) / s)
             .floor()
@@ -540,23 +611,12 @@ fn band_probes(
             }
         }
     }
-    let tree = RTree::bulk_load(segments);
+    let tree = RTree::bulk_load(segments.to_vec());
     let mut nodes: Vec<usize> = nodes.into_iter().collect();
     nodes.sort_unstable();
     nodes
         .into_par_iter()
-        .filter_map(|node| {
-            let [x, y] = spec.cell_centre(node % spec.cols, node / spec.cols);
-            let nearest = tree.nearest_neighbor(&[x, y])?;
-            Some(Probe {
-                node,
-                x,
-                y,
-                z: sea_z(x, y),
-                normal: nearest.data,
-                traced_land: traced_land(x, y),
-            })
-        })
+        .filter_map(|node| probe_at(node, spec, &tree, traced_land, sea_z))
         .collect()
 }
 
@@ -586,3 +646,5 @@ fn ground_pixel_m(
 
 #[cfg(test)]
 mod tests;
+
+mod grow;

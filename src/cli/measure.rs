@@ -9,7 +9,7 @@ use atoll::area::AreaConfig;
 use atoll::consistency::ConsistencyConfig;
 use atoll::drift::DriftConfig;
 use atoll::geodesy::Geodetic;
-use atoll::georef::GeorefConfig;
+use atoll::georef::{GeorefConfig, SeaLevelSource};
 use atoll::io::output::ReplacePolicy;
 use atoll::io::report::Report;
 use atoll::measure::{MeasureConfig, ProjectWith};
@@ -146,6 +146,21 @@ pub struct MeasureOptions {
     /// is decided again by the masks, seen from the sea side at sea level).
     #[arg(long)]
     pub no_shore_refinement: bool,
+    /// The sea level the shore's probes lie on and heights are measured from: `ges` (the
+    /// tracking's altitude 0, mean sea level as Google Earth Studio exports it), `observed` (the
+    /// reconstruction's open water) or a water level in metres above the GES datum (a known
+    /// tide).
+    #[arg(
+        long,
+        default_value = "ges",
+        value_name = "ges|observed|METRES",
+        allow_hyphen_values = true
+    )]
+    pub sea_level: String,
+    /// Measure every part the masks call land, not only the island at the orbit's centre
+    /// (neighbouring islands and the mainland's edge are otherwise set apart).
+    #[arg(long)]
+    pub include_neighbours: bool,
     /// Ruler of the headline coastline length, metres (default: the smallest ladder ruler of
     /// at least two grid cells).
     #[arg(long, value_name = "M")]
@@ -153,6 +168,21 @@ pub struct MeasureOptions {
     /// Seed of the bootstrap.
     #[arg(long, default_value_t = AreaConfig::default().seed, value_name = "N")]
     pub seed: u64,
+}
+
+/// `--sea-level`: `ges`, `observed` or a finite height in metres.
+fn parse_sea_level(s: &str) -> Result<SeaLevelSource, UsageError> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "ges" | "datum" => Ok(SeaLevelSource::Ges),
+        "observed" => Ok(SeaLevelSource::Observed),
+        other => match other.parse::<f64>() {
+            Ok(h) if h.is_finite() && h.abs() <= 1000.0 => Ok(SeaLevelSource::Fixed(h)),
+            _ => Err(UsageError(format!(
+                "--sea-level must be ges, observed or a height in metres (-1000..1000) above \
+                 the GES altitude datum, got {s:?}"
+            ))),
+        },
+    }
 }
 
 impl MeasureOptions {
@@ -188,6 +218,8 @@ impl MeasureOptions {
         if self.no_shore_refinement {
             cfg.shore = None;
         }
+        cfg.sea_level.source = parse_sea_level(&self.sea_level)?;
+        cfg.parts.include_neighbours = self.include_neighbours;
         cfg.validate().map_err(super::bad_setting)?;
         Ok(Some(cfg))
     }

@@ -94,6 +94,18 @@ pub fn orbit_centre(cameras: &[Camera], sea_z_m: f64) -> Option<[f64; 2]> {
     Some([median(&mut xs), median(&mut ys)])
 }
 
+/// Median distance of `cameras` from `centre` at height 0, metres (infinite without cameras).
+fn median_distance(cameras: &[Camera], centre: [f64; 2]) -> f64 {
+    let mut d: Vec<f64> = cameras
+        .iter()
+        .map(|c| (c.pose.centre - Vector3::new(centre[0], centre[1], 0.0)).norm())
+        .collect();
+    if d.is_empty() {
+        return f64::INFINITY;
+    }
+    median(&mut d)
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -143,18 +155,25 @@ pub fn split_parts(
         .collect();
     let beyond_view = |i: usize| views[i].0 > 0 && views[i].1 > cfg.max_border_share;
     let poi = Point::new(centre[0], centre[1]);
-    let main = (0..parts.len())
-        .filter(|&i| !beyond_view(i))
-        .min_by(|&a, &b| {
-            let d = |i: usize| {
-                if parts[i].contains(&poi) {
-                    0.0
-                } else {
-                    Euclidean::distance(&poi, parts[i])
-                }
-            };
-            d(a).total_cmp(&d(b))
-        })
+    let gap_to_poi = |i: usize| {
+        if parts[i].contains(&poi) {
+            0.0
+        } else {
+            Euclidean::distance(&poi, parts[i])
+        }
+    };
+    let nearest = |in_view: bool| {
+        (0..parts.len())
+            .filter(|&i| !in_view || !beyond_view(i))
+            .min_by(|&a, &b| gap_to_poi(a).total_cmp(&gap_to_poi(b)))
+    };
+    // The nearest part in view, unless it lies far from the point the orbit looks at (a quarter
+    // of the cameras' distance): then the island runs off the frames itself, and the part that
+    // holds the point (or the nearest) is the island all the same.
+    let reach_m = 0.25 * median_distance(cameras, centre);
+    let main = nearest(true)
+        .filter(|&i| gap_to_poi(i) <= reach_m)
+        .or_else(|| nearest(false))
         .unwrap_or(0);
     let mut keep = Vec::new();
     let mut neighbours = Vec::new();
@@ -228,4 +247,127 @@ pub fn part_cells(field: &Raster<f32>, parts: &MultiPolygon<f64>, grow: usize) -
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{Intrinsics, Pose};
+    use crate::coastline::{trace, CoastlineConfig};
+    use crate::geodesy::Geodetic;
+    use crate::raster::GridSpec;
+    use nalgebra::Matrix3;
+
+    /// Twelve cameras on a 400 m circle, 250 m up, looking at `target`.
+    fn orbit(target: [f64; 2]) -> Vec<Camera> {
+        let t = Vector3::new(target[0], target[1], 0.0);
+        (0..12)
+            .map(|k| {
+                let a = k as f64 / 12.0 * std::f64::consts::TAU;
+                let centre = t + Vector3::new(400.0 * a.cos(), 400.0 * a.sin(), 250.0);
+                let f = (t - centre).normalize();
+                let r = f.cross(&Vector3::z()).normalize();
+                Camera {
+                    intrinsics: Intrinsics::from_vertical_fov(40.0, 640, 360),
+                    pose: Pose {
+                        rotation: Matrix3::from_columns(&[r, f.cross(&r), f]),
+                        centre,
+                    },
+                }
+            })
+            .collect()
+    }
+
+    /// A 2 m field holding a 60 m square at (0, `island_y`), a larger 140 m square 300 m east
+    /// of the origin, and the mainland: everything north of y = 450 m (to the field's edge).
+    fn scene(island_y: f64) -> Coastline {
+        let spec = GridSpec {
+            origin_x_m: -1200.0,
+            origin_y_m: -600.0,
+            cell_size_m: 2.0,
+            cols: 1200,
+            rows: 1000,
+        };
+        let mut field = Raster::filled(spec, 0.0f32);
+        for r in 0..spec.rows {
+            for c in 0..spec.cols {
+                let [x, y] = spec.cell_centre(c, r);
+                let island = x.abs() < 30.0 && (y - island_y).abs() < 30.0;
+                let neighbour = (x - 370.0).abs() < 70.0 && y.abs() < 70.0;
+                let mainland = y > 450.0 && r + 1 < spec.rows && c > 0 && c + 1 < spec.cols;
+                if island || neighbour || mainland {
+                    field.data[spec.index(c, r)] = 1.0;
+                }
+            }
+        }
+        trace(
+            &field,
+            &CoastlineConfig {
+                iso_level: 0.5,
+                ..CoastlineConfig::default()
+            },
+        )
+        .unwrap()
+    }
+
+    fn frame() -> LocalFrame {
+        LocalFrame::new(Geodetic {
+            latitude_deg: 40.69,
+            longitude_deg: -74.04,
+            height_m: 0.0,
+        })
+    }
+
+    #[test]
+    fn the_island_is_the_part_the_orbit_looks_at() {
+        let coast = scene(0.0);
+        assert_eq!(coast.islands.len(), 3);
+        let cams = orbit([0.0, 0.0]);
+        let centre = orbit_centre(&cams, 0.0).unwrap();
+        let (keep, neighbours) = split_parts(
+            &coast,
+            centre,
+            &cams,
+            0.0,
+            &frame(),
+            &PartsConfig::default(),
+        );
+        assert_eq!(keep.len(), 1);
+        let kept = coast.islands[keep[0]].polygon.unsigned_area();
+        assert!((kept - 3600.0).abs() < 300.0, "{kept}");
+        assert_eq!(neighbours.len(), 2);
+        let mainland = neighbours.iter().find(|n| n.area_m2 > 1e5).unwrap();
+        assert!(mainland.border_share > 0.5, "{mainland:?}");
+        let other = neighbours.iter().find(|n| n.area_m2 < 1e5).unwrap();
+        assert!((other.distance_m - 270.0).abs() < 3.0, "{other:?}");
+        assert!(other.frames_seen > 0);
+        // Kept on request.
+        let all = PartsConfig {
+            include_neighbours: true,
+            ..PartsConfig::default()
+        };
+        let (keep, neighbours) = split_parts(&coast, centre, &cams, 0.0, &frame(), &all);
+        assert_eq!((keep.len(), neighbours.len()), (3, 0));
+    }
+
+    #[test]
+    fn the_mainland_is_never_the_island() {
+        // The orbit looks at the water between an island 390 m north and the mainland's edge,
+        // nearer the mainland: the island is taken.
+        let coast = scene(390.0);
+        let cams = orbit([0.0, 440.0]);
+        let (keep, neighbours) = split_parts(
+            &coast,
+            [0.0, 440.0],
+            &cams,
+            0.0,
+            &frame(),
+            &PartsConfig::default(),
+        );
+        assert_eq!(keep.len(), 1);
+        assert!(coast.islands[keep[0]].polygon.unsigned_area() < 1e4);
+        assert!(neighbours
+            .iter()
+            .any(|n| n.area_m2 > 1e5 && n.border_share > 0.5));
+    }
 }

@@ -199,3 +199,48 @@ fn refuses_cameras_and_masks_that_disagree() {
         })
     ));
 }
+
+#[test]
+fn the_band_grows_where_the_masks_call_its_edge_land() {
+    // The points traced the disc 15 m inside its wall, beyond the 8 m band: the masks call the
+    // band's outer edge land, so the band grows there until they call it water.
+    let (cams, masks) = orbit(36);
+    let views = ShoreViews {
+        cameras: &cams,
+        masks: &masks,
+    };
+    let refine = |cfg: &ShoreConfig| {
+        let (fine, report) = refine_shore(
+            &disc_field(45.0),
+            0.5,
+            &disc(45.0),
+            &|_, _| 0.0,
+            &views,
+            cfg,
+        )
+        .unwrap();
+        let coast = trace(&fine, &CoastlineConfig::default()).unwrap();
+        (coast.multipolygon().unsigned_area(), report)
+    };
+    let cfg = ShoreConfig {
+        step_m: Some(0.5),
+        ..ShoreConfig::default()
+    };
+    let truth = std::f64::consts::PI * RADIUS_M * RADIUS_M;
+    let (grown, report) = refine(&cfg);
+    assert!(
+        report.grown_probes > 0 && report.grown_m >= 8.0,
+        "{report:?}"
+    );
+    assert!(
+        (grown / truth - 1.0).abs() < 0.01,
+        "grown {grown:.0} m² against {truth:.0} m²"
+    );
+    // Capped at the band, the shore stops at its edge, 7 m short.
+    let (capped, report) = refine(&ShoreConfig {
+        max_growth_m: 0.0,
+        ..cfg
+    });
+    assert_eq!(report.grown_probes, 0);
+    assert!(capped / truth - 1.0 < -0.15, "capped {capped:.0} m²");
+}
