@@ -252,7 +252,7 @@ fn write_seed_corpus() {
         "liberty.geojson",
         &std::fs::read(sample.join("outline.geojson")).unwrap(),
     );
-    for entry in std::fs::read_dir("/work/shared/reference")
+    for entry in std::fs::read_dir(sample.join("../../../shared/reference"))
         .into_iter()
         .flatten()
     {
