@@ -147,3 +147,50 @@ impl Camera {
         Some((u as u32, v as u32, c.z))
     }
 }
+
+/// The point the cameras look at: the median, in x and in y, of where their optical axes meet
+/// the plane `z = sea_z_m` (ENU metres); `None` when no axis points down to it.
+///
+/// ```
+/// use atoll::camera::{Camera, Intrinsics, Pose};
+/// use atoll::camera::orbit_centre;
+/// use nalgebra::{Matrix3, Vector3};
+/// // Eight cameras on a 500 m circle round (30, -20), 300 m up, looking at it.
+/// let target = Vector3::new(30.0, -20.0, 0.0);
+/// let cams: Vec<Camera> = (0..8).map(|k| {
+///     let a = k as f64 * std::f64::consts::FRAC_PI_4;
+///     let centre = target + Vector3::new(500.0 * a.cos(), 500.0 * a.sin(), 300.0);
+///     let f = (target - centre).normalize();
+///     let r = f.cross(&Vector3::z()).normalize();
+///     Camera { intrinsics: Intrinsics::from_vertical_fov(40.0, 640, 360),
+///              pose: Pose { rotation: Matrix3::from_columns(&[r, f.cross(&r), f]), centre } }
+/// }).collect();
+/// let c = orbit_centre(&cams, 0.0).unwrap();
+/// assert!((c[0] - 30.0).abs() < 1e-6 && (c[1] + 20.0).abs() < 1e-6); // ENU metres
+/// ```
+pub fn orbit_centre(cameras: &[Camera], sea_z_m: f64) -> Option<[f64; 2]> {
+    let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = cameras
+        .iter()
+        .filter_map(|c| {
+            let axis = c.pose.rotation.column(2).into_owned();
+            let t = (sea_z_m - c.pose.centre.z) / axis.z;
+            (axis.z < 0.0 && t.is_finite() && t > 0.0).then(|| {
+                let p = c.pose.centre + axis * t;
+                (p.x, p.y)
+            })
+        })
+        .unzip();
+    if xs.is_empty() {
+        return None;
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        }
+    };
+    Some([median(&mut xs), median(&mut ys)])
+}

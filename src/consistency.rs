@@ -18,6 +18,8 @@
 //!
 //! Pure computation: angles in degrees at the edges, lengths in metres.
 
+pub mod polarity;
+
 use crate::camera::{Intrinsics, Pose};
 use nalgebra::{Matrix3, Vector3};
 
@@ -41,6 +43,8 @@ pub struct ConsistencyConfig {
     /// Go on when the alignment checks (RMSE, rotations) fail, recording the failure in
     /// [`Consistency::accepted_failures`] instead of refusing. Default false.
     pub accept_poor_alignment: bool,
+    /// When masks are refused as inverted ([`polarity::check_polarity`]).
+    pub polarity: polarity::PolarityConfig,
 }
 
 impl Default for ConsistencyConfig {
@@ -51,6 +55,7 @@ impl Default for ConsistencyConfig {
             max_disagreeing_fraction: 0.1,
             max_fov_mismatch: Some(0.25),
             accept_poor_alignment: false,
+            polarity: polarity::PolarityConfig::default(),
         }
     }
 }

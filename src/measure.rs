@@ -16,6 +16,7 @@ use crate::area::{
 };
 use crate::camera::{Camera, Intrinsics, Pose};
 use crate::cloud::PointCloud;
+use crate::consistency::polarity::{check_polarity, mask_shape};
 use crate::consistency::{
     check_alignment, check_fov, Consistency, ConsistencyConfig, ConsistencyError,
 };
@@ -202,6 +203,9 @@ pub enum MeasureError {
          the masks folder"
     )]
     NoIslandInMasks,
+    /// The masks look inverted (island and sea swapped).
+    #[error(transparent)]
+    InvertedMasks(#[from] crate::consistency::polarity::InvertedMasks),
     /// Every mask is full: every frame marks every pixel as island.
     #[error("every mask marks every pixel as island: the segmenter found no sea; check the masks")]
     AllMasksFull,
@@ -386,6 +390,9 @@ pub fn measure(
     // Frames whose mask marks some island pixel, and frames whose mask marks every pixel.
     let frames_with_island = AtomicUsize::new(0);
     let frames_all_island = AtomicUsize::new(0);
+    // What each mask shows along its border and where the orbit looks (the polarity gate).
+    let poi = crate::camera::orbit_centre(&real_cameras, 0.0).map(|[x, y]| Vector3::new(x, y, 0.0));
+    let shapes = std::sync::Mutex::new(vec![None; tracked.len()]);
     let load = |i: usize| -> Result<(Camera, Mask), MaskLoadError> {
         let mask = masks.mask(i).map_err(MaskLoadError)?;
         let (any, all) = island_extent(mask.bits());
@@ -394,6 +401,10 @@ pub fn measure(
         }
         if all {
             frames_all_island.fetch_add(1, Ordering::Relaxed);
+        }
+        let shape = mask_shape(&mask, Some(&real_cameras[i]), poi);
+        if let Some(s) = shapes.lock().ok().as_mut().and_then(|v| v.get_mut(i)) {
+            *s = Some(shape);
         }
         let pose = match config.project_with {
             ProjectWith::Reconstruction => aligned_poses[i],
@@ -430,6 +441,8 @@ pub fn measure(
     if frames_all_island.load(Ordering::Relaxed) == tracked.len() {
         return Err(MeasureError::AllMasksFull);
     }
+    let shapes = shapes.into_inner().unwrap_or_default();
+    check_polarity(&shapes, &config.consistency.polarity)?;
     if voted[0].frame_stats.iter().all(|s| s.points_in_frame == 0) {
         return Err(MeasureError::NotInView {
             points: aligned_cloud.len(),

@@ -344,7 +344,9 @@ fn log_measurement(m: &Measurement) {
 /// otherwise the reconstruction folder (the measurement as a whole).
 fn place_measure_error(e: MeasureError, inputs: &ScenePaths) -> RunError {
     let input = match &e {
-        MeasureError::NoIslandInMasks | MeasureError::AllMasksFull => &inputs.masks,
+        MeasureError::NoIslandInMasks
+        | MeasureError::AllMasksFull
+        | MeasureError::InvertedMasks(_) => &inputs.masks,
         MeasureError::Align(
             AlignError::Coincident {
                 which: Centres::Tracked,

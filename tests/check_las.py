@@ -31,6 +31,7 @@ out = {
     "crs_is_compound": bool(crs.is_compound) if crs else None,
     "crs_horizontal_epsg": (crs.sub_crs_list[0] if crs.is_compound else crs).to_epsg() if crs else None,
     "crs_vertical_name": crs.sub_crs_list[1].name if crs is not None and crs.is_compound else None,
+    "crs_vertical_epsg": crs.sub_crs_list[1].to_epsg() if crs is not None and crs.is_compound else None,
     "classes": {str(int(c)): int(n) for c, n in zip(classes, counts)},
     "mins": [float(v) for v in h.mins],
     "maxs": [float(v) for v in h.maxs],

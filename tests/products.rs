@@ -560,17 +560,15 @@ fn laspy_reads_the_laz_header_classes_and_vertical_reference() {
     assert!(vlrs
         .iter()
         .any(|v| v["user_id"] == "atoll" && v["record_id"] == 1));
-    // pyproj reads the WKT as UTM 18N + the sea-surface height.
+    // pyproj reads the WKT as UTM 18N + EGM96 height (the GES altitude datum).
     assert_eq!(info["crs_is_compound"], true, "{info}");
     assert_eq!(info["crs_horizontal_epsg"], 32618);
-    assert_eq!(
-        info["crs_vertical_name"],
-        "height above the observed sea surface"
-    );
+    assert_eq!(info["crs_vertical_name"], "EGM96 height");
+    assert_eq!(info["crs_vertical_epsg"], 5773, "{info}");
     let offset = report["products"]["height_datum_offset_m"]
         .as_f64()
         .unwrap();
-    let vlr_offset = info["vertical_vlr"]["sea_surface_above_wgs84_ellipsoid_m"]
+    let vlr_offset = info["vertical_vlr"]["sea_surface_above_mean_sea_level_m"]
         .as_f64()
         .unwrap();
     assert!(

@@ -9,6 +9,7 @@
 //! island. Every other part is a [`Neighbour`]: its cells are taken out of the field before the
 //! shore is refined, so it is in no product and no area. Pure computation.
 
+pub use crate::camera::orbit_centre;
 use crate::camera::Camera;
 use crate::coastline::Coastline;
 use crate::geodesy::LocalFrame;
@@ -54,44 +55,6 @@ pub struct Neighbour {
     /// Share of those frames in which its outline runs off the frame's border (near 1 for the
     /// mainland's edge).
     pub border_share: f64,
-}
-
-/// The point the cameras look at: the median, in x and in y, of where their optical axes meet
-/// the plane `z = sea_z_m` (ENU metres); `None` when no axis points down to it.
-///
-/// ```
-/// use atoll::camera::{Camera, Intrinsics, Pose};
-/// use atoll::georef::orbit_centre;
-/// use nalgebra::{Matrix3, Vector3};
-/// // Eight cameras on a 500 m circle round (30, -20), 300 m up, looking at it.
-/// let target = Vector3::new(30.0, -20.0, 0.0);
-/// let cams: Vec<Camera> = (0..8).map(|k| {
-///     let a = k as f64 * std::f64::consts::FRAC_PI_4;
-///     let centre = target + Vector3::new(500.0 * a.cos(), 500.0 * a.sin(), 300.0);
-///     let f = (target - centre).normalize();
-///     let r = f.cross(&Vector3::z()).normalize();
-///     Camera { intrinsics: Intrinsics::from_vertical_fov(40.0, 640, 360),
-///              pose: Pose { rotation: Matrix3::from_columns(&[r, f.cross(&r), f]), centre } }
-/// }).collect();
-/// let c = orbit_centre(&cams, 0.0).unwrap();
-/// assert!((c[0] - 30.0).abs() < 1e-6 && (c[1] + 20.0).abs() < 1e-6); // ENU metres
-/// ```
-pub fn orbit_centre(cameras: &[Camera], sea_z_m: f64) -> Option<[f64; 2]> {
-    let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = cameras
-        .iter()
-        .filter_map(|c| {
-            let axis = c.pose.rotation.column(2).into_owned();
-            let t = (sea_z_m - c.pose.centre.z) / axis.z;
-            (axis.z < 0.0 && t.is_finite() && t > 0.0).then(|| {
-                let p = c.pose.centre + axis * t;
-                (p.x, p.y)
-            })
-        })
-        .unzip();
-    if xs.is_empty() {
-        return None;
-    }
-    Some([median(&mut xs), median(&mut ys)])
 }
 
 /// Median distance of `cameras` from `centre` at height 0, metres (infinite without cameras).

@@ -74,7 +74,8 @@ pub struct HtmlReport {
     pub heightmap_png: Option<Vec<u8>>,
     /// Heights at black and at white of the preview, metres.
     pub height_range_m: Option<[f64; 2]>,
-    /// What heights are measured from, e.g. `"the WGS 84 ellipsoid"`.
+    /// What the heights are, in words, e.g. `"height above mean sea level (Google Earth Studio
+    /// altitude datum, EGM96 per Google)"`.
     pub height_datum: String,
     /// Alignment residual per frame (frame index = position), metres.
     pub residuals_m: Vec<f64>,

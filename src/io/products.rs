@@ -468,7 +468,7 @@ pub fn write_products(
         }),
         heightmap_png: Some(height_png),
         height_range_m: preview_range(&r.height_m).map(|[lo, hi]| [f64::from(lo), f64::from(hi)]),
-        height_datum: format!("metres, {}", height_words(p.sea_level.height_m)),
+        height_datum: height_words(p.sea_level.height_m),
         residuals_m: m.alignment.residuals_m.clone(),
         dropped_frames: m.alignment.frames_dropped.clone(),
         ruler_table: coast

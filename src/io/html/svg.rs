@@ -158,7 +158,7 @@ pub(crate) fn gray_legend_svg(min_m: f64, max_m: f64, datum: &str) -> String {
     }
     let _ = write!(
         out,
-        "<text x=\"10\" y=\"50\" font-size=\"11\" fill=\"#555\">height above {}</text></svg>",
+        "<text x=\"10\" y=\"50\" font-size=\"11\" fill=\"#555\">{}</text></svg>",
         escape(datum)
     );
     out
