@@ -424,10 +424,14 @@ fn reconstructed_cameras_all_at_one_point_fail_cleanly() {
 // --- Masks -----------------------------------------------------------------------------------
 
 fn rewrite_masks(scene: &Path, f: impl Fn(u32, u32) -> atoll::mask::Mask) {
+    map_masks(scene, |m| f(m.width(), m.height()));
+}
+
+fn map_masks(scene: &Path, f: impl Fn(&atoll::mask::Mask) -> atoll::mask::Mask) {
     for path in mask_paths(scene) {
         let m = atoll::io::masks::read_mask_file(&path).unwrap();
         let file = std::fs::File::create(&path).unwrap();
-        atoll::io::masks::write_mask(file, &f(m.width(), m.height())).unwrap();
+        atoll::io::masks::write_mask(file, &f(&m)).unwrap();
     }
 }
 
@@ -460,6 +464,22 @@ fn all_white_masks_name_the_masks_folder() {
         "{}: every mask marks every pixel as island: the segmenter found no sea",
         masks.display()
     );
+    assert!(err.contains(&expected), "{err}");
+}
+
+#[test]
+fn inverted_masks_are_refused_naming_the_masks_folder() {
+    // Island 0 and sea 255, a common export mistake: refused before the area and the shore,
+    // which would otherwise run on 57 times the island.
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    map_masks(&scene, |m| {
+        let bits = m.bits().iter().map(|b| !b).collect();
+        atoll::mask::Mask::new(m.width(), m.height(), bits).unwrap()
+    });
+    let masks = scene.join("masks");
+    let err = run_fails(&h, &scene, &masks);
+    let expected = format!("{}: the masks look inverted", masks.display());
     assert!(err.contains(&expected), "{err}");
 }
 
