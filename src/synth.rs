@@ -8,6 +8,7 @@
 //!
 //! Stages, each a pure function in its own file:
 //! - [`world`]: [`build_world`], the outline rasterised (scanline) and a distance-to-shore dome;
+//! - [`surroundings`]: a neighbouring island and a mainland round it (optional);
 //! - [`orbit`]: [`plan_orbit`], cameras looking at the island centre, automatic framing;
 //! - [`raycast`]: [`raycast::cast`], an exact two-level grid walk over the heightfield;
 //! - [`cloud`]: [`cloud::reconstruct_frame`], pointmaps with drift, depth noise and thinning;
@@ -25,12 +26,13 @@ pub mod noise;
 pub mod orbit;
 pub mod raycast;
 pub mod scene;
+pub mod surroundings;
 pub mod truth;
 pub mod world;
 
 pub use config::{
-    model_height, MaskNoiseConfig, OrbitConfig, OrbitMode, ReconstructionConfig, SynthConfig,
-    SynthProfile, WorldConfig,
+    model_height, MainlandConfig, MaskNoiseConfig, NeighbourConfig, OrbitConfig, OrbitMode,
+    ReconstructionConfig, SynthConfig, SynthProfile, WorldConfig,
 };
 pub use orbit::{plan_orbit, Orbit, OrbitGeometry};
 pub use scene::{generate, write_scene, Stage, SynthScene};

@@ -1,13 +1,14 @@
 //! Pi-Long-like reconstruction of a synthetic world: per-frame pointmaps by ray casting at the
-//! model resolution, with smooth pose drift, relative depth noise, floaters, a confidence per
-//! point, Pi-Long's confidence filter and random thinning.
+//! model resolution, with smooth pose drift, relative depth noise, an optional systematic depth
+//! scale bias, floaters, a confidence per point, Pi-Long's confidence filter and random thinning.
 //!
 //! Points are produced in the drifted ENU frame; the caller maps them (and the poses) into the
 //! reconstruction's random similarity frame.
 
 use super::noise::{normal, rng_for, smooth_walk, Stream};
-use super::raycast::cast;
+use super::raycast::{cast, hit_color};
 use super::truth::PointStats;
+use super::world::Label;
 use super::world::World;
 use super::ReconstructionConfig;
 use crate::align::Sim3;
@@ -99,7 +100,8 @@ pub struct PointmapSetup<'a> {
 }
 
 /// The pointmap of frame `index`: one ray per model-size pixel centre through the true camera
-/// `camera` (ENU), depth noise and floaters along each ray, the drift `drift` applied, then the
+/// `camera` (ENU), the depth bias (depth × `1 + depth_bias`), depth noise and floaters along each
+/// ray, the drift `drift` applied, then the
 /// confidence filter (below `conf_filter_factor` × the frame's mean confidence is dropped) and
 /// thinning to `keep`. `model_size` is the model's input size in pixels; `max_range_m` the
 /// farthest hit that gives a point. Random draws come from the frame's own stream of `seed`.
@@ -141,8 +143,10 @@ pub fn reconstruct_frame(
         conf: f64,
         color: [u8; 3],
         island: bool,
+        other_land: bool,
         floater: bool,
     }
+    let bias = 1.0 + cfg.depth_bias;
     let mut raw = Vec::new();
     let mut stats = PointStats {
         rays: u64::from(model_size[0]) * u64::from(model_size[1]),
@@ -170,19 +174,22 @@ pub fn reconstruct_frame(
                 (cfg.depth_noise_sea, cfg.conf_sea)
             };
             let floater = cfg.floater_fraction > 0.0 && rng.gen_bool(cfg.floater_fraction);
+            // The biased depth: exactly the true one when there is no bias.
+            let biased = hit.t * bias;
             let depth = if floater {
-                hit.t * rng.gen_range(0.2..0.95)
+                biased * rng.gen_range(0.2..0.95)
             } else {
-                hit.t * (1.0 + sigma * normal(&mut rng))
+                biased * (1.0 + sigma * normal(&mut rng))
             };
             let conf = (cm + cs * normal(&mut rng)).clamp(0.0, 1.0);
             let p = drift.apply(&camera.pose.camera_to_world(&(dc * depth)));
-            let color = hf.color(hit.cell, world.peak_height_m);
+            let color = hit_color(hf, &hit, &o, &(r * dc), world.peak_height_m);
             raw.push(Raw {
                 p,
                 conf,
                 color,
                 island,
+                other_land: matches!(hit.label, Label::Neighbour | Label::Mainland),
                 floater,
             });
         }
@@ -206,6 +213,7 @@ pub fn reconstruct_frame(
         stats.kept_island += u64::from(p.island && !p.floater);
         stats.kept_sea += u64::from(!p.island && !p.floater);
         stats.kept_floaters += u64::from(p.floater);
+        stats.kept_other_land += u64::from(p.other_land && !p.floater);
         out.positions.push(p.p);
         out.colors.push(p.color);
     }

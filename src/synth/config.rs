@@ -106,6 +106,7 @@ impl SynthConfig {
             let r = &mut c.reconstruction;
             r.depth_noise_land = 0.0;
             r.depth_noise_sea = 0.0;
+            r.depth_bias = 0.0;
             r.floater_fraction = 0.0;
             r.drift_rotation_deg = 0.0;
             r.drift_translation_frac = 0.0;
@@ -174,6 +175,9 @@ impl SynthConfig {
                 return bad(&format!("{name} must be in [0, 1]"));
             }
         }
+        if !(-0.2..=0.2).contains(&r.depth_bias) {
+            return bad("depth bias must be in [-0.2, 0.2]");
+        }
         if !(0.0..=10.0).contains(&r.drift_rotation_deg) {
             return bad("drift rotation must be in [0, 10] degrees");
         }
@@ -206,6 +210,7 @@ impl SynthConfig {
         if w.buildings > 10_000 || w.piers > 1000 {
             return bad("at most 10000 buildings and 1000 piers");
         }
+        validate_surroundings(w)?;
         let px = [
             ("mask jitter", m.jitter_px),
             ("mask bias", m.bias_sd_px),
@@ -225,6 +230,47 @@ impl SynthConfig {
         }
         Ok(())
     }
+}
+
+/// Range checks of the piers, the neighbour and the mainland.
+fn validate_surroundings(w: &WorldConfig) -> Result<(), SynthError> {
+    let bad = |what: &str| Err(SynthError::InvalidConfig(what.to_string()));
+    if !(0.5..=100.0).contains(&w.pier_width()) {
+        return bad("pier width must be in [0.5, 100] m");
+    }
+    let [lo, hi] = w.pier_length();
+    if !(lo >= 1.0 && hi >= lo && hi <= 1000.0) {
+        return bad("pier lengths must be 1 <= min <= max <= 1000 m");
+    }
+    if !(0.0..=100.0).contains(&w.pier_deck()) {
+        return bad("pier deck height must be in [0, 100] m");
+    }
+    if let Some(n) = &w.neighbour {
+        if !(n.distance_m > 0.0 && n.distance_m <= 50_000.0) {
+            return bad("neighbour distance must be in (0, 50000] m");
+        }
+        if !n.bearing_deg.is_finite() {
+            return bad("neighbour bearing must be a number of degrees");
+        }
+        if !(0.01..=100.0).contains(&n.area_fraction) {
+            return bad("neighbour area fraction must be in [0.01, 100]");
+        }
+    }
+    if let Some(m) = &w.mainland {
+        if !(m.distance_m > 0.0 && m.distance_m <= 50_000.0) {
+            return bad("mainland distance must be in (0, 50000] m");
+        }
+        if !m.bearing_deg.is_finite() {
+            return bad("mainland bearing must be a number of degrees");
+        }
+        if !(m.height_m > 0.0 && m.height_m <= 1000.0) {
+            return bad("mainland height must be in (0, 1000] m");
+        }
+        if !(0.001..=100.0).contains(&m.slope) {
+            return bad("mainland slope must be in [0.001, 100]");
+        }
+    }
+    Ok(())
 }
 
 /// Terrain over a sea plane at ENU z = 0.
@@ -248,6 +294,95 @@ pub struct WorldConfig {
     /// Number of piers (low boxes from the shore into the sea; seen as island by the masks, not
     /// counted in the outline's land).
     pub piers: usize,
+    /// Width of each pier deck, metres; `None` = 4 m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pier_width_m: Option<f64>,
+    /// Range of pier lengths from the shore (drawn uniformly), metres; `None` = 20–50 m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pier_length_m: Option<[f64; 2]>,
+    /// Height of the pier decks above the sea, metres; `None` = 0.75 × the shore height, or 1 m
+    /// when the shore height is 0 (a beach).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pier_deck_m: Option<f64>,
+    /// A second island in view (a rotated, scaled copy of the outline); `None` = none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub neighbour: Option<NeighbourConfig>,
+    /// Mainland beyond a straight coast; `None` = none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mainland: Option<MainlandConfig>,
+}
+
+impl WorldConfig {
+    /// Pier deck width used, metres.
+    pub fn pier_width(&self) -> f64 {
+        self.pier_width_m.unwrap_or(4.0)
+    }
+
+    /// Pier length range used, metres.
+    pub fn pier_length(&self) -> [f64; 2] {
+        self.pier_length_m.unwrap_or([20.0, 50.0])
+    }
+
+    /// Pier deck height used, metres above the sea.
+    pub fn pier_deck(&self) -> f64 {
+        self.pier_deck_m.unwrap_or(if self.shore_height_m > 0.0 {
+            0.75 * self.shore_height_m
+        } else {
+            1.0
+        })
+    }
+}
+
+/// A neighbouring island: the island's outline turned by 180° about its centroid and scaled to
+/// `area_fraction` of its area, with terrain made like the island's (same shore and peak
+/// heights). It is island to the masks and the reconstruction, and not in the truth's area.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct NeighbourConfig {
+    /// Water gap between the two outlines (nearest shore to shore), metres.
+    pub distance_m: f64,
+    /// Direction from the island's centroid to the neighbour's, degrees clockwise from north.
+    pub bearing_deg: f64,
+    /// The neighbour's area as a fraction of the island's.
+    pub area_fraction: f64,
+}
+
+impl Default for NeighbourConfig {
+    fn default() -> Self {
+        NeighbourConfig {
+            distance_m: 1000.0,
+            bearing_deg: 90.0,
+            area_fraction: 1.0,
+        }
+    }
+}
+
+/// A mainland: all land beyond a straight coast perpendicular to the bearing, rising from the
+/// island's shore height with a constant slope to a flat top, as far as any ray goes (handled
+/// analytically by the ray caster). It is island to the masks and the reconstruction, and not in
+/// the truth's area.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MainlandConfig {
+    /// Water gap from the island's outline to the mainland's coast (nearest), metres.
+    pub distance_m: f64,
+    /// Direction from the island to the mainland, degrees clockwise from north.
+    pub bearing_deg: f64,
+    /// Height of the mainland's flat top, metres above the sea.
+    pub height_m: f64,
+    /// Rise of the mainland's ground per metre inland from its coast (dimensionless).
+    pub slope: f64,
+}
+
+impl Default for MainlandConfig {
+    fn default() -> Self {
+        MainlandConfig {
+            distance_m: 600.0,
+            bearing_deg: 0.0,
+            height_m: 20.0,
+            slope: 0.1,
+        }
+    }
 }
 
 impl Default for WorldConfig {
@@ -260,6 +395,11 @@ impl Default for WorldConfig {
             buildings: 0,
             buildings_per_ha: 0.0,
             piers: 0,
+            pier_width_m: None,
+            pier_length_m: None,
+            pier_deck_m: None,
+            neighbour: None,
+            mainland: None,
         }
     }
 }
@@ -336,6 +476,11 @@ pub struct ReconstructionConfig {
     pub depth_noise_land: f64,
     /// Relative depth noise (standard deviation) on the sea.
     pub depth_noise_sea: f64,
+    /// Systematic relative depth-scale bias: every point's depth along its ray is multiplied by
+    /// `1 + depth_bias` (the poses stay as they are), so after the Sim(3) alignment onto the
+    /// cameras the sea comes out about `depth_bias` × the camera altitude too low.
+    #[serde(skip_serializing_if = "is_zero_f64")]
+    pub depth_bias: f64,
     /// Fraction of rays that become floaters (a random depth between 20% and 95% of the true one).
     pub floater_fraction: f64,
     /// RMS of the smooth pose-drift rotation, degrees.
@@ -372,6 +517,7 @@ impl Default for ReconstructionConfig {
             max_range_factor: 4.0,
             depth_noise_land: 0.003,
             depth_noise_sea: 0.02,
+            depth_bias: 0.0,
             floater_fraction: 0.002,
             drift_rotation_deg: 0.1,
             drift_translation_frac: 0.002,

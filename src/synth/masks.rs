@@ -8,8 +8,8 @@
 
 use super::edt::squared_distance_to;
 use super::noise::{normal, rng_for, Stream, ValueNoise};
-use super::raycast::cast;
-use super::world::World;
+use super::raycast::{cast, hit_color};
+use super::world::{Label, World};
 use super::MaskNoiseConfig;
 use crate::camera::Camera;
 use crate::mask::Mask;
@@ -28,6 +28,8 @@ pub enum PixelClass {
     Water = 1,
     /// Land, buildings or piers.
     Island = 2,
+    /// A neighbouring island or the mainland: island in the mask too.
+    Surroundings = 3,
 }
 
 /// A ray-cast frame at the camera's image size.
@@ -44,19 +46,30 @@ pub struct FrameRender {
 }
 
 impl FrameRender {
-    /// The clean island mask.
+    /// The clean island mask (the island and its surroundings).
     pub fn clean_mask(&self) -> Mask {
         let bits = self
             .classes
             .iter()
-            .map(|c| *c == PixelClass::Island)
+            .map(|c| matches!(c, PixelClass::Island | PixelClass::Surroundings))
             .collect();
         Mask::new(self.width, self.height, bits)
             .unwrap_or_else(|| Mask::empty(self.width, self.height))
     }
+
+    /// Fraction of the pixels that show a neighbouring island or the mainland.
+    pub fn surroundings_coverage(&self) -> f64 {
+        let n = self
+            .classes
+            .iter()
+            .filter(|c| **c == PixelClass::Surroundings)
+            .count();
+        n as f64 / self.classes.len().max(1) as f64
+    }
 }
 
-/// Casts one ray per pixel centre of `camera` (ENU), rows in parallel.
+/// Casts one ray per pixel centre of `camera` (ENU), rows in parallel. Island pixels are those
+/// whose ray meets land, a building, a pier, a neighbouring island or the mainland.
 ///
 /// ```
 /// use atoll::synth::{build_world, plan_orbit, OrbitConfig, WorldConfig};
@@ -94,16 +107,18 @@ pub fn render_frame(world: &World, camera: &Camera, with_rgb: bool) -> FrameRend
                 (v as f64 + 0.5 - k.cy) / k.fy,
                 1.0,
             );
-            let hit = cast(hf, &o, &(r * dc));
-            *c = match hit {
+            let ray = r * dc;
+            let hit = cast(hf, &o, &ray);
+            *c = match hit.map(|h| h.label) {
                 None => PixelClass::Sky,
-                Some(hit) if hit.label.is_island() => PixelClass::Island,
+                Some(Label::Neighbour | Label::Mainland) => PixelClass::Surroundings,
+                Some(l) if l.is_island() => PixelClass::Island,
                 Some(_) => PixelClass::Water,
             };
             if let Some(p) = prow.as_deref_mut() {
                 p[u] = match hit {
                     None => sky(v),
-                    Some(hit) => hf.color(hit.cell, world.peak_height_m),
+                    Some(hit) => hit_color(hf, &hit, &o, &ray, world.peak_height_m),
                 };
             }
         }

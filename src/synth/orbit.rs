@@ -99,6 +99,20 @@ pub fn plan_orbit(world: &World, cfg: &OrbitConfig) -> Result<Orbit, SynthError>
     let cams = cameras(cfg, &target, radius, height).ok_or_else(|| {
         SynthError::InvalidConfig("a camera looks straight down; use a radius > 0".into())
     })?;
+    if let Some(m) = &world.heightfield.mainland {
+        let low = cams.iter().map(|c| c.pose.centre).find(|p| {
+            m.height_at(p.x, p.y)
+                .is_some_and(|h| p.z.is_nan() || p.z <= h + 1.0)
+        });
+        if let Some(p) = low {
+            return Err(SynthError::InvalidConfig(format!(
+                "a camera at {:.1} m is not above the mainland under it ({:.1} m); raise the \
+                 orbit's altitude or lower the mainland",
+                p.z,
+                m.height_at(p.x, p.y).unwrap_or(0.0) + 1.0
+            )));
+        }
+    }
     let alts: Vec<f64> = cams.iter().map(|c| c.pose.centre.z).collect();
     let geometry = OrbitGeometry {
         radius_m: radius,
@@ -130,14 +144,11 @@ fn auto_distance(world: &World, cfg: &OrbitConfig, target: &Vector3<f64>, tilt: 
         points.push(Vector3::new(c.x, c.y, 0.0));
         points.push(Vector3::new(c.x, c.y, world.shore_height_m));
     }
-    points.push(Vector3::new(
-        target.x,
-        target.y,
-        world.heightfield.max_height_m,
-    ));
+    // The island's own top: a neighbour or the mainland does not move the framing.
+    points.push(Vector3::new(target.x, target.y, world.island_max_height_m));
     let base = world
         .island_radius_m
-        .max(world.heightfield.max_height_m)
+        .max(world.island_max_height_m)
         .max(1.0);
     closest_framing(&points, base, cfg.fill, tilt, |r, h| {
         cameras(cfg, target, r, h)

@@ -4,7 +4,8 @@
 //! z = max height and z = 0, by a two-level grid walk (Amanatides & Woo): blocks of
 //! `BLOCK` × `BLOCK` cells whose maximum lies below the ray are skipped whole; inside the others
 //! the walk visits every cell the ray crosses. The hit is exact: a column's top or wall, or the
-//! sea plane.
+//! sea plane. A land column of height 0 (a beach's edge) is land where the ray meets the sea
+//! plane. The mainland, when there is one, is met analytically beyond and over the raster.
 
 use super::world::{Heightfield, Label, BLOCK};
 use nalgebra::Vector3;
@@ -37,6 +38,36 @@ pub struct Hit {
 /// assert_eq!((hit.t, hit.label), (95.0, Label::Land)); // the column's top, 95 m below
 /// ```
 pub fn cast(hf: &Heightfield, origin: &Vector3<f64>, direction: &Vector3<f64>) -> Option<Hit> {
+    let hit = cast_raster(hf, origin, direction)?;
+    match hf.mainland.and_then(|m| m.intersect(origin, direction)) {
+        Some((t, _)) if t < hit.t => Some(Hit {
+            t,
+            label: Label::Mainland,
+            cell: None,
+        }),
+        _ => Some(hit),
+    }
+}
+
+/// The shaded colour of the surface that `hit` (of the ray `origin + t·direction`) met.
+pub fn hit_color(
+    hf: &Heightfield,
+    hit: &Hit,
+    origin: &Vector3<f64>,
+    direction: &Vector3<f64>,
+    peak_height_m: f64,
+) -> [u8; 3] {
+    if let (Label::Mainland, Some(m)) = (hit.label, hf.mainland) {
+        if let Some((t, face)) = m.intersect(origin, direction) {
+            let z = origin.z + t * direction.z;
+            return Heightfield::ground_color(z, &m.face_normal(face), peak_height_m);
+        }
+    }
+    hf.color(hit.cell, peak_height_m)
+}
+
+/// [`cast`] against the raster's columns and the sea plane only.
+fn cast_raster(hf: &Heightfield, origin: &Vector3<f64>, direction: &Vector3<f64>) -> Option<Hit> {
     let (o, d) = (origin, direction);
     if d.z >= 0.0 || !d.iter().all(|v| v.is_finite()) {
         return None;
@@ -49,9 +80,13 @@ pub fn cast(hf: &Heightfield, origin: &Vector3<f64>, direction: &Vector3<f64>) -
     let sea_hit = || {
         let (x, y) = (o.x + t_sea * d.x, o.y + t_sea * d.y);
         let cell = hf.cell_at(x, y);
+        // A column of height 0 is met at the sea plane: a beach's edge stays land.
+        let label = cell
+            .filter(|k| hf.heights[*k] <= 0.0)
+            .map_or(Label::Sea, |k| hf.labels[k]);
         Hit {
             t: t_sea,
-            label: Label::Sea,
+            label,
             cell,
         }
     };

@@ -16,7 +16,7 @@
 use super::cloud::{plan_drift, reconstruct_frame, PointmapSetup};
 use super::masks::{noisy_mask, render_frame};
 use super::noise::{rng_for, Stream};
-use super::truth::{random_similarity, Areas, PointStats, Truth};
+use super::truth::{random_similarity, Areas, NeighbourTruth, PointStats, Truth};
 use super::{build_world, model_height, plan_orbit, Orbit, SynthConfig, SynthError, World};
 use crate::align::Sim3;
 use crate::cloud::PointCloud;
@@ -221,6 +221,9 @@ fn render_masks(
     for (i, cam) in p.orbit.cameras.iter().enumerate() {
         let frame = render_frame(&p.world, cam, p.cfg.render_rgb);
         rec.coverage.push(frame.clean_mask().coverage());
+        if p.world.neighbour.is_some() || p.world.heightfield.mainland.is_some() {
+            rec.surroundings.push(frame.surroundings_coverage());
+        }
         let (mask, bias, b) = noisy_mask(&frame, &p.cfg.masks, p.cfg.seed, i);
         sink.frame(i, &mask, frame.rgb.as_deref())?;
         rec.bias_px.push(bias);
@@ -236,6 +239,7 @@ struct MaskRecord {
     bias_px: Vec<f64>,
     blobs: Vec<usize>,
     coverage: Vec<f64>,
+    surroundings: Vec<f64>,
 }
 
 fn truth(
@@ -275,6 +279,30 @@ fn truth(
         grid_cells: [hf.nx, hf.ny],
         heights_m: [w.shore_height_m, w.peak_height_m, hf.max_height_m],
         boxes: [w.buildings, w.piers],
+        neighbours: w
+            .neighbour
+            .iter()
+            .map(|n| NeighbourTruth {
+                area_m2: n.area_m2,
+                cells_area_m2: hf.area_m2(super::Label::Neighbour),
+                centroid_enu_m: n.centroid_enu_m,
+                centroid: w.frame.enu_to_geodetic(&Vector3::new(
+                    n.centroid_enu_m[0],
+                    n.centroid_enu_m[1],
+                    0.0,
+                )),
+                distance_m: n.gap_m,
+                centre_distance_m: n.centre_distance_m,
+                bearing_deg: n.bearing_deg,
+            })
+            .collect(),
+        mainland: hf.mainland.as_ref().map(Into::into),
+        depth_bias_sea_shift_m: (p.cfg.reconstruction.depth_bias != 0.0).then(|| {
+            let cams = &p.orbit.cameras;
+            let mean_altitude =
+                cams.iter().map(|c| c.pose.centre.z).sum::<f64>() / cams.len().max(1) as f64;
+            -p.cfg.reconstruction.depth_bias * mean_altitude
+        }),
         orbit: p.orbit.geometry,
         frames: p.orbit.cameras.len(),
         image_size: [p.cfg.orbit.width, p.cfg.orbit.height],
@@ -284,6 +312,7 @@ fn truth(
         mask_bias_px: masks.bias_px,
         mask_false_blobs: masks.blobs,
         mask_coverage: masks.coverage,
+        mask_surroundings_coverage: masks.surroundings,
         config: p.given.clone(),
         effective_config: p.cfg.clone(),
     }

@@ -83,12 +83,19 @@ pub struct PointStats {
     pub confident: u64,
     /// Points written (after thinning).
     pub kept: u64,
-    /// Written points on land, buildings or piers.
+    /// Written points on land, buildings, piers, a neighbouring island or the mainland.
     pub kept_island: u64,
     /// Written points on the sea.
     pub kept_sea: u64,
     /// Written floaters.
     pub kept_floaters: u64,
+    /// Written points on a neighbouring island or the mainland (also in `kept_island`).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub kept_other_land: u64,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 impl PointStats {
@@ -101,6 +108,7 @@ impl PointStats {
         self.kept_island += o.kept_island;
         self.kept_sea += o.kept_sea;
         self.kept_floaters += o.kept_floaters;
+        self.kept_other_land += o.kept_other_land;
     }
 }
 
@@ -119,6 +127,58 @@ pub struct Areas {
     pub outline_geodesic_area_m2: f64,
     /// Geodesic (WGS 84) perimeter of the lon/lat outline (every ring).
     pub outline_geodesic_perimeter_m: f64,
+}
+
+/// A neighbouring island as recorded in `truth.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NeighbourTruth {
+    /// Planar area of its outline in the ENU plane, m².
+    pub area_m2: f64,
+    /// Area of its heightfield cells, m².
+    pub cells_area_m2: f64,
+    /// Centroid of its outline, ENU metres (east, north).
+    pub centroid_enu_m: [f64; 2],
+    /// That centroid, geodetic (the point at ENU z = 0).
+    pub centroid: Geodetic,
+    /// Water gap to the island: the nearest distance between the two outlines, metres.
+    pub distance_m: f64,
+    /// Distance between the two outlines' centroids, metres.
+    pub centre_distance_m: f64,
+    /// Bearing from the island's centroid to the neighbour's, degrees clockwise from north.
+    pub bearing_deg: f64,
+}
+
+/// The mainland as recorded in `truth.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MainlandTruth {
+    /// Water gap from the island's outline to the coast (nearest), metres.
+    pub distance_m: f64,
+    /// Direction from the island to the mainland, degrees clockwise from north.
+    pub bearing_deg: f64,
+    /// The coast is the line `normal_enu · (east, north) = coast_offset_m`, metres.
+    pub coast_offset_m: f64,
+    /// Unit vector (east, north) towards the mainland.
+    pub normal_enu: [f64; 2],
+    /// Ground height at the coast, metres above the sea.
+    pub shore_height_m: f64,
+    /// Rise of the ground per metre inland (dimensionless).
+    pub slope: f64,
+    /// Height of the flat top, metres above the sea.
+    pub height_m: f64,
+}
+
+impl From<&super::surroundings::Mainland> for MainlandTruth {
+    fn from(m: &super::surroundings::Mainland) -> MainlandTruth {
+        MainlandTruth {
+            distance_m: m.gap_m,
+            bearing_deg: m.bearing_deg,
+            coast_offset_m: m.coast_offset_m,
+            normal_enu: m.normal,
+            shore_height_m: m.shore_height_m,
+            slope: m.slope,
+            height_m: m.height_m,
+        }
+    }
 }
 
 /// Everything known about a synthetic scene.
@@ -142,6 +202,17 @@ pub struct Truth {
     pub heights_m: [f64; 3],
     /// Buildings and piers placed.
     pub boxes: [usize; 2],
+    /// Neighbouring islands in view (island in the masks, not in `areas`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub neighbours: Vec<NeighbourTruth>,
+    /// The mainland in view (island in the masks, not in `areas`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mainland: Option<MainlandTruth>,
+    /// With a depth bias: where the reconstruction's sea comes out after a Sim(3) alignment onto
+    /// the cameras, metres above the true sea (−depth bias × the mean camera altitude; exact
+    /// for a point without noise or drift, whatever its ray).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth_bias_sea_shift_m: Option<f64>,
     /// The orbit.
     pub orbit: OrbitGeometry,
     /// Frames, image size and model size (width, height).
@@ -158,8 +229,12 @@ pub struct Truth {
     pub mask_bias_px: Vec<f64>,
     /// Per-frame number of false blobs drawn on the water.
     pub mask_false_blobs: Vec<usize>,
-    /// Fraction of island pixels per clean mask, per frame.
+    /// Fraction of island pixels per clean mask, per frame (the surroundings included).
     pub mask_coverage: Vec<f64>,
+    /// With a neighbour or a mainland: the fraction of each clean mask's pixels that show them,
+    /// per frame.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub mask_surroundings_coverage: Vec<f64>,
     /// The configuration as given.
     pub config: SynthConfig,
     /// The configuration used (errors zeroed with `clean`).

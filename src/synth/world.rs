@@ -4,13 +4,16 @@
 //! The local frame is ENU at the outline's centroid (height 0 on the WGS 84 ellipsoid). Land is
 //! every cell whose centre lies inside the outline (holes respected, even-odd rule). Land height
 //! rises from the shore height at the coast to the peak height at the cell farthest from the
-//! sea (a Euclidean distance transform), with smooth bumps; buildings and piers are boxes.
+//! sea (a Euclidean distance transform), with smooth bumps; buildings and piers are boxes. A
+//! neighbouring island is rasterised beside it the same way; a mainland is analytic
+//! ([`super::surroundings`]).
 
 use super::edt::squared_distance_to;
 use super::noise::{rng_for, Stream, ValueNoise};
+use super::surroundings::{place_neighbour, Mainland, Neighbour};
 use super::{SynthError, WorldConfig};
 use crate::geodesy::{Geodetic, LocalFrame};
-use geo::{Area, BoundingRect, Centroid, Coord, LineString, MultiPolygon, Polygon};
+use geo::{Area, BoundingRect, Centroid, Coord, LineString, MultiPolygon, Polygon, Rect};
 use nalgebra::Vector3;
 use rand::Rng;
 use rayon::prelude::*;
@@ -32,10 +35,15 @@ pub enum Label {
     Building = 2,
     /// A pier over the sea, outside the outline.
     Pier = 3,
+    /// Ground of a neighbouring island, outside the outline.
+    Neighbour = 4,
+    /// The mainland (analytic, never a raster cell), outside the outline.
+    Mainland = 5,
 }
 
 impl Label {
-    /// True for what an "island" mask covers: land, buildings and piers.
+    /// True for what an "island" mask covers: land, buildings, piers, a neighbouring island and
+    /// the mainland (a segmenter prompted with "island" marks them all).
     pub fn is_island(self) -> bool {
         self != Label::Sea
     }
@@ -63,6 +71,8 @@ pub struct Heightfield {
     pub(crate) block_max: Vec<f32>,
     /// Blocks along east and north.
     pub(crate) block_dims: [usize; 2],
+    /// Analytic mainland beyond the raster's columns, met by every ray that reaches it.
+    pub mainland: Option<Mainland>,
 }
 
 impl Heightfield {
@@ -97,6 +107,7 @@ impl Heightfield {
             max_height_m,
             block_max,
             block_dims: [bx, by],
+            mainland: None,
         })
     }
 
@@ -144,21 +155,38 @@ impl Heightfield {
         let gx = (self.height_clamped(i + 1, j) - self.height_clamped(i - 1, j)) / (2.0 * c);
         let gy = (self.height_clamped(i, j + 1) - self.height_clamped(i, j - 1)) / (2.0 * c);
         let normal = Vector3::new(-gx, -gy, 1.0).normalize();
-        let sun = Vector3::new(-0.5, -0.6, 0.62).normalize();
+        let sun = SUN.normalize();
         let lambert = 0.45 + 0.55 * normal.dot(&sun).max(0.0);
         let h = f64::from(self.heights[index]);
         let base = match label {
             Label::Sea => [28.0, 72.0, 112.0],
-            Label::Land => {
-                let t = (h / peak_height_m.max(1e-6)).clamp(0.0, 1.0);
-                [70.0 + 80.0 * t, 118.0 + 20.0 * t, 52.0 + 50.0 * t]
-            }
+            Label::Land | Label::Neighbour | Label::Mainland => ground_rgb(h, peak_height_m),
             Label::Building => [178.0, 176.0, 170.0],
             Label::Pier => [122.0, 98.0, 72.0],
         };
         let shade = if label == Label::Sea { 1.0 } else { lambert };
-        base.map(|v| (v * shade).round().clamp(0.0, 255.0) as u8)
+        shaded(base, shade)
     }
+
+    /// Shaded sRGB colour of the mainland's ground at height `h_m` (metres) whose surface has
+    /// the unit normal `normal` (ENU), lit like the raster's ground.
+    pub fn ground_color(h_m: f64, normal: &Vector3<f64>, peak_height_m: f64) -> [u8; 3] {
+        let lambert = 0.45 + 0.55 * normal.dot(&SUN.normalize()).max(0.0);
+        shaded(ground_rgb(h_m, peak_height_m), lambert)
+    }
+}
+
+/// Direction towards the sun (low, south-west), ENU, not normalised.
+const SUN: Vector3<f64> = Vector3::new(-0.5, -0.6, 0.62);
+
+/// Unshaded ground colour: green to tan with height.
+fn ground_rgb(h: f64, peak_height_m: f64) -> [f64; 3] {
+    let t = (h / peak_height_m.max(1e-6)).clamp(0.0, 1.0);
+    [70.0 + 80.0 * t, 118.0 + 20.0 * t, 52.0 + 50.0 * t]
+}
+
+fn shaded(base: [f64; 3], shade: f64) -> [u8; 3] {
+    base.map(|v| (v * shade).round().clamp(0.0, 255.0) as u8)
 }
 
 /// The synthetic world.
@@ -180,6 +208,11 @@ pub struct World {
     pub piers: usize,
     /// Largest distance from the ENU origin to the outline, metres.
     pub island_radius_m: f64,
+    /// Highest surface of the island itself (land, buildings, piers), metres above the sea.
+    pub island_max_height_m: f64,
+    /// The neighbouring island, when there is one (its ground is labelled
+    /// [`Label::Neighbour`]).
+    pub neighbour: Option<Neighbour>,
 }
 
 impl World {
@@ -237,13 +270,34 @@ pub fn build_world(
     });
     let outline_enu = to_enu(outline_lonlat, &frame);
     let area = outline_enu.unsigned_area();
-    let rect = outline_enu
+    let island_rect = outline_enu
         .bounding_rect()
         .ok_or(SynthError::EmptyOutline)?;
     if area.is_nan() || area <= 0.0 {
         return Err(SynthError::EmptyOutline);
     }
-    let extent = rect.width().max(rect.height());
+    let neighbour = match &cfg.neighbour {
+        Some(n) => Some(place_neighbour(&outline_enu, n).ok_or(SynthError::EmptyOutline)?),
+        None => None,
+    };
+    // The raster covers the island and its neighbour; cell size and margin follow the island.
+    let rect = match neighbour
+        .as_ref()
+        .and_then(|n| n.outline_enu.bounding_rect())
+    {
+        Some(r) => Rect::new(
+            Coord {
+                x: r.min().x.min(island_rect.min().x),
+                y: r.min().y.min(island_rect.min().y),
+            },
+            Coord {
+                x: r.max().x.max(island_rect.max().x),
+                y: r.max().y.max(island_rect.max().y),
+            },
+        ),
+        None => island_rect,
+    };
+    let extent = island_rect.width().max(island_rect.height());
     let cell = cfg
         .cell_size_m
         .unwrap_or_else(|| (extent / 4000.0).max(0.5));
@@ -251,7 +305,11 @@ pub fn build_world(
         .peak_height_m
         .unwrap_or_else(|| (0.05 * area.sqrt()).clamp(10.0, 30.0))
         .max(cfg.shore_height_m);
-    let pier_reach = if cfg.piers > 0 { 60.0 } else { 0.0 };
+    let pier_reach = if cfg.piers > 0 {
+        cfg.pier_length()[1] + 10.0
+    } else {
+        0.0
+    };
     let margin = 0.05 * extent + 10.0 + pier_reach;
     let origin = [rect.min().x - margin, rect.min().y - margin];
     let nx = ((rect.width() + 2.0 * margin) / cell).ceil() as usize;
@@ -269,13 +327,29 @@ pub fn build_world(
             "the outline covers no {cell} m cell; choose a smaller cell size"
         )));
     }
+    // The neighbour's cells (the island wins where both would be).
+    let other: Vec<bool> = match &neighbour {
+        Some(n) => rasterize(&n.outline_enu, origin, cell, nx, ny)
+            .into_iter()
+            .zip(&land)
+            .map(|(o, l)| o && !l)
+            .collect(),
+        None => Vec::new(),
+    };
+    let is_other = |k: usize| other.get(k).copied().unwrap_or(false);
     // Distance of each land cell to the nearest sea cell, metres.
-    let sea: Vec<bool> = land.iter().map(|l| !l).collect();
+    let sea: Vec<bool> = (0..land.len()).map(|k| !land[k] && !is_other(k)).collect();
     let dist: Vec<f32> = squared_distance_to(&sea, nx, ny)
         .into_iter()
         .map(|d2| ((f64::from(d2).sqrt() - 0.5).max(0.0) * cell) as f32)
         .collect();
-    let dmax = f64::from(dist.iter().copied().fold(0.0f32, f32::max)).max(cell);
+    // Each island's dome peaks at its own cell farthest from the sea.
+    let farthest = |of: &dyn Fn(usize) -> bool| {
+        let d = (0..dist.len()).filter(|k| of(*k)).map(|k| dist[k]);
+        f64::from(d.fold(0.0f32, f32::max)).max(cell)
+    };
+    let dmax = farthest(&|k| land[k]);
+    let dmax_other = farthest(&is_other);
     let mut rng = rng_for(seed, Stream::World, 0);
     let bumps = ValueNoise::new(
         &mut rng,
@@ -294,15 +368,19 @@ pub fn build_world(
         .for_each(|(j, (hrow, lrow))| {
             for i in 0..nx {
                 let k = j * nx + i;
-                if !land[k] {
+                let (label, dmax) = if land[k] {
+                    (Label::Land, dmax)
+                } else if is_other(k) {
+                    (Label::Neighbour, dmax_other)
+                } else {
                     continue;
-                }
+                };
                 let t = (f64::from(dist[k]) / dmax).clamp(0.0, 1.0);
                 let dome = 1.0 - (1.0 - t) * (1.0 - t);
                 let (x, y) = ((i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell);
                 let h = shore + (peak - shore) * dome + bump_amp * t.sqrt() * bumps.sample(x, y);
                 hrow[i] = h.max(shore) as f32;
-                lrow[i] = Label::Land;
+                lrow[i] = label;
             }
         });
     let mut grid = Grids {
@@ -317,14 +395,23 @@ pub fn build_world(
         grid.labels.iter().filter(|l| **l == Label::Land).count() as f64 * cell * cell / 10_000.0;
     let wanted = cfg.buildings + (cfg.buildings_per_ha * land_ha).round() as usize;
     let buildings = grid.place_buildings(&mut rng, wanted);
-    let piers = grid.place_piers(&mut rng, cfg.piers, shore);
+    let piers = grid.place_piers(&mut rng, cfg.piers, &PierShape::of(cfg));
+    let island_max_height_m = f64::from(
+        grid.heights
+            .iter()
+            .zip(&grid.labels)
+            .filter(|(_, l)| matches!(l, Label::Land | Label::Building | Label::Pier))
+            .map(|(h, _)| *h)
+            .fold(0.0f32, f32::max),
+    );
     let island_radius_m = outline_enu
         .iter()
         .flat_map(|p| p.exterior().coords())
         .map(|c| c.x.hypot(c.y))
         .fold(0.0, f64::max);
-    let heightfield = Heightfield::new(origin, cell, nx, ny, grid.heights, grid.labels)
+    let mut heightfield = Heightfield::new(origin, cell, nx, ny, grid.heights, grid.labels)
         .ok_or(SynthError::EmptyOutline)?;
+    heightfield.mainland = cfg.mainland.map(|m| Mainland::new(&outline_enu, &m, shore));
     Ok(World {
         frame,
         outline_enu,
@@ -334,6 +421,8 @@ pub fn build_world(
         buildings,
         piers,
         island_radius_m,
+        island_max_height_m,
+        neighbour,
     })
 }
 
@@ -398,6 +487,23 @@ fn rasterize(
     land
 }
 
+/// Size and height of the pier decks, metres.
+struct PierShape {
+    width_m: f64,
+    length_m: [f64; 2],
+    deck_m: f64,
+}
+
+impl PierShape {
+    fn of(cfg: &WorldConfig) -> PierShape {
+        PierShape {
+            width_m: cfg.pier_width(),
+            length_m: cfg.pier_length(),
+            deck_m: cfg.pier_deck(),
+        }
+    }
+}
+
 /// Mutable rasters while boxes are placed.
 struct Grids {
     nx: usize,
@@ -455,9 +561,10 @@ impl Grids {
         placed
     }
 
-    /// Places up to `n` piers: 4 m wide, 20–50 m long decks at 0.75 × the shore height, from a
-    /// random shore cell straight away from the land's centroid, over sea cells only.
-    fn place_piers(&mut self, rng: &mut impl Rng, n: usize, shore_height_m: f64) -> usize {
+    /// Places up to `n` piers (decks of `shape`, 4 m wide, 20–50 m long at 0.75 × the shore
+    /// height by default), from a random shore cell straight away from the land's centroid, over
+    /// sea cells only.
+    fn place_piers(&mut self, rng: &mut impl Rng, n: usize, shape: &PierShape) -> usize {
         let shore: Vec<usize> = (0..self.labels.len())
             .filter(|k| self.labels[*k] == Label::Land && self.dist[*k] < self.cell as f32)
             .collect();
@@ -466,14 +573,15 @@ impl Grids {
         }
         let (mut sx, mut sy, mut count) = (0.0, 0.0, 0.0);
         for (k, l) in self.labels.iter().enumerate() {
-            if *l != Label::Sea {
+            if matches!(l, Label::Land | Label::Building) {
                 sx += (k % self.nx) as f64;
                 sy += (k / self.nx) as f64;
                 count += 1.0;
             }
         }
         let (gx, gy) = (sx / count, sy / count);
-        let deck = (0.75 * shore_height_m) as f32;
+        let deck = shape.deck_m as f32;
+        let [short, long] = shape.length_m;
         let mut placed = 0;
         for _ in 0..n {
             let start = shore[rng.gen_range(0..shore.len())];
@@ -484,8 +592,12 @@ impl Grids {
                 continue;
             }
             let (ux, uy) = (dx / norm, dy / norm);
-            let length = rng.gen_range(20.0..50.0) / self.cell;
-            let half_width = 2.0 / self.cell;
+            let length = (if long > short {
+                rng.gen_range(short..long)
+            } else {
+                short
+            }) / self.cell;
+            let half_width = 0.5 * shape.width_m / self.cell;
             let mut any = false;
             let steps = (length * 2.0).ceil() as usize;
             let wsteps = (half_width * 2.0).ceil() as isize;
