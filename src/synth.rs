@@ -19,6 +19,8 @@
 //! seed gives byte-identical files whatever the number of threads.
 
 pub mod cloud;
+#[cfg(test)]
+mod conditions_tests;
 mod config;
 pub mod edt;
 pub mod masks;
