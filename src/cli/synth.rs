@@ -4,7 +4,8 @@
 use super::ui::Ui;
 use atoll::pipeline::synth::{make_scene, SynthRunError};
 use atoll::synth::{
-    OrbitConfig, OrbitMode, ReconstructionConfig, Stage, SynthConfig, SynthProfile, WorldConfig,
+    MainlandConfig, NeighbourConfig, OrbitConfig, OrbitMode, ReconstructionConfig, Stage,
+    SynthConfig, SynthProfile, WorldConfig,
 };
 use std::path::PathBuf;
 
@@ -95,9 +96,43 @@ pub struct SynthArgs {
     /// Standard deviation of each chunk's relative scale error [default: 0; realistic: 0.004].
     #[arg(long)]
     pub chunk_scale: Option<f64>,
-    /// Number of piers from the shore.
+    /// Number of piers from the shore (island in the masks, not in the truth's area).
     #[arg(long, default_value_t = WorldConfig::default().piers)]
     pub piers: usize,
+    /// Width of each pier deck, metres [default: 4].
+    #[arg(long)]
+    pub pier_width: Option<f64>,
+    /// Range of pier lengths from the shore, MIN,MAX metres [default: 20,50].
+    #[arg(long, value_parser = parse_range)]
+    pub pier_length: Option<(f64, f64)>,
+    /// Height of the pier decks above the sea, metres [default: 0.75 × the shore height; 1 with
+    /// --shore-height 0].
+    #[arg(long)]
+    pub pier_deck: Option<f64>,
+    /// A neighbouring island (the outline turned by 180°, terrain like the island's, island in
+    /// the masks, not in the truth's area) this many metres of water from the island: the
+    /// nearest gap between the two outlines.
+    #[arg(long)]
+    pub neighbour_distance: Option<f64>,
+    /// Direction of the neighbour from the island's centroid, degrees clockwise from north.
+    #[arg(long, requires = "neighbour_distance", default_value_t = NeighbourConfig::default().bearing_deg)]
+    pub neighbour_bearing: f64,
+    /// The neighbour's area as a fraction of the island's.
+    #[arg(long, requires = "neighbour_distance", default_value_t = NeighbourConfig::default().area_fraction)]
+    pub neighbour_area: f64,
+    /// A mainland beyond a straight coast this many metres of water from the island (nearest
+    /// gap), island in the masks, not in the truth's area.
+    #[arg(long)]
+    pub mainland_distance: Option<f64>,
+    /// Direction from the island to the mainland, degrees clockwise from north.
+    #[arg(long, requires = "mainland_distance", default_value_t = MainlandConfig::default().bearing_deg)]
+    pub mainland_bearing: f64,
+    /// Height of the mainland's flat top, metres above the sea.
+    #[arg(long, requires = "mainland_distance", default_value_t = MainlandConfig::default().height_m)]
+    pub mainland_height: f64,
+    /// Rise of the mainland's ground per metre inland from its coast, from the shore height.
+    #[arg(long, requires = "mainland_distance", default_value_t = MainlandConfig::default().slope)]
+    pub mainland_slope: f64,
     /// Land height at the shoreline, metres.
     #[arg(long, default_value_t = WorldConfig::default().shore_height_m)]
     pub shore_height: f64,
@@ -113,6 +148,11 @@ pub struct SynthArgs {
     /// Relative depth noise on the sea (standard deviation) [default: 0.02; realistic profile: 0.012].
     #[arg(long)]
     pub depth_noise_sea: Option<f64>,
+    /// Systematic depth-scale bias of the reconstruction: every point's depth along its ray × (1 +
+    /// this), the poses unchanged, so the aligned sea lies about this × the camera altitude too
+    /// low [default: 0].
+    #[arg(long, allow_hyphen_values = true)]
+    pub depth_bias: Option<f64>,
     /// Fraction of rays that become floaters [default: 0.002; realistic profile: 0.003].
     #[arg(long)]
     pub floaters: Option<f64>,
@@ -152,6 +192,23 @@ impl SynthArgs {
         set(&mut w.buildings, self.buildings);
         set(&mut w.buildings_per_ha, self.buildings_per_ha);
         w.piers = self.piers;
+        set(&mut w.pier_width_m, self.pier_width.map(Some));
+        set(
+            &mut w.pier_length_m,
+            self.pier_length.map(|(a, b)| Some([a, b])),
+        );
+        set(&mut w.pier_deck_m, self.pier_deck.map(Some));
+        w.neighbour = self.neighbour_distance.map(|distance_m| NeighbourConfig {
+            distance_m,
+            bearing_deg: self.neighbour_bearing,
+            area_fraction: self.neighbour_area,
+        });
+        w.mainland = self.mainland_distance.map(|distance_m| MainlandConfig {
+            distance_m,
+            bearing_deg: self.mainland_bearing,
+            height_m: self.mainland_height,
+            slope: self.mainland_slope,
+        });
         w.shore_height_m = self.shore_height;
         w.peak_height_m = self.peak_height;
         w.cell_size_m = self.cell_size;
@@ -173,6 +230,7 @@ impl SynthArgs {
         r.model_width = self.model_width;
         set(&mut r.depth_noise_land, self.depth_noise_land);
         set(&mut r.depth_noise_sea, self.depth_noise_sea);
+        set(&mut r.depth_bias, self.depth_bias);
         set(&mut r.floater_fraction, self.floaters);
         set(&mut r.drift_rotation_deg, self.drift_deg);
         set(&mut r.drift_translation_frac, self.drift_frac);
@@ -184,6 +242,15 @@ impl SynthArgs {
         set(&mut m.blob_rate, self.false_blobs);
         c
     }
+}
+
+/// `MIN,MAX` as two numbers.
+fn parse_range(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("{s:?} is not MIN,MAX, e.g. 20,50");
+    let (a, b) = s.split_once(',').ok_or_else(bad)?;
+    let a = a.trim().parse::<f64>().map_err(|_| bad())?;
+    let b = b.trim().parse::<f64>().map_err(|_| bad())?;
+    Ok((a, b))
 }
 
 /// The command line as typed, with arguments quoted where a shell would need it.
