@@ -10,6 +10,12 @@ offset. The table in docs/method.md is this script's output.
     python3 tools/accuracy_matrix.py --atoll target/release/atoll --work /tmp/matrix \\
         [--size 1920x1080] [--frames 90] [--only realistic,clean] [--json matrix.json]
 
+Conditions (CONDITIONS below): the error profiles, thinning and elevation; a wide orbit with and
+without a 0.5 % depth-scale bias (the observed sea several metres low), a neighbouring island, a
+mainland, piers and a beach shore (`atoll synth`'s options, docs/synthetic.md). The JSON rows also
+give the observed sea (`sea_offset_m`), where the depth bias puts it (`expected_sea_shift_m`) and
+the truth's pier area, neighbours and mainland.
+
 Outlines: the two official ones in ../shared/reference (Liberty Island, Matiu / Somes Island),
 or any given with --outline NAME=PATH, plus a long thin island (3 km x 250 m, rounded ends) that
 the script writes itself. Only the Python standard library is used.
@@ -23,7 +29,8 @@ import subprocess
 import sys
 import time
 
-# Each condition: (name, synth arguments, which islands it runs on: "all" or "first").
+# Each condition: (name, synth arguments, which islands it runs on: "all", "first" or an island's
+# name).
 CONDITIONS = [
     ("clean", ["--clean"], "all"),
     ("default", [], "all"),
@@ -34,6 +41,25 @@ CONDITIONS = [
     ("keep 1 %", ["--profile", "realistic", "--keep", "0.01"], "all"),
     ("keep 50 %", ["--profile", "realistic", "--keep", "0.5"], "first"),
     ("45 deg elevation", ["--profile", "realistic", "--tilt", "45"], "all"),
+    # A wide orbit (2.5 km from the island) and the same with the reconstruction's depths 0.5 %
+    # too long: the aligned sea comes out about 0.005 x 1500 m = 7.5 m low.
+    ("wide orbit", ["--profile", "realistic", "--radius", "2000", "--altitude", "1500"], "first"),
+    ("vertical error (wide orbit)", ["--profile", "realistic", "--radius", "2000",
+                                     "--altitude", "1500", "--depth-bias", "0.005"], "first"),
+    # The long island's own framing puts the cameras 2.3 km up: the sea about 11 m low.
+    ("depth bias 0.5 %", ["--profile", "realistic", "--depth-bias", "0.005"], "long thin"),
+    # A second island (the outline turned round) 300 m of water away, seen beyond the island in
+    # about 40 % of the frames; and 1 km away, seen from the wide orbit.
+    ("neighbour 300 m", ["--profile", "realistic", "--neighbour-distance", "300"], "first"),
+    ("neighbour 1 km (wide orbit)", ["--profile", "realistic", "--neighbour-distance", "1000",
+                                     "--radius", "2000", "--altitude", "1500"], "first"),
+    # Mainland beyond a straight coast 600 m north of the island: a strip across the top of half
+    # the frames, island in the masks.
+    ("mainland 600 m", ["--profile", "realistic", "--mainland-distance", "600"], "first"),
+    # Twelve piers 12 m wide, 20-50 m long: island in the masks, not in the truth (8 % of it).
+    ("piers", ["--profile", "realistic", "--piers", "12", "--pier-width", "12"], "first"),
+    # A beach: the land meets the water at height 0, no seawall.
+    ("beach shore", ["--profile", "realistic", "--shore-height", "0"], "all"),
 ]
 
 
@@ -100,11 +126,12 @@ def scene_row(atoll, work, island, outline, cond, args, size, frames, log, run_a
     if r.returncode != 0:
         return {"island": island, "condition": cond, "error": "run: " + r.stderr.strip()}
     r = run([atoll, "-q", "compare", out, outline, "--out", scene / f"cmp{tag}", "--force"], log)
-    if r.returncode != 0:
-        return {"island": island, "condition": cond, "error": "compare: " + r.stderr.strip()}
+    # A coastline that cannot be compared still has its area measured.
+    compare_error = "compare: " + r.stderr.strip() if r.returncode != 0 else None
     truth = json.loads((scene / "truth.json").read_text())
     report = json.loads((out / "report.json").read_text())
-    cmp = json.loads((scene / f"cmp{tag}" / "comparison.json").read_text())
+    cmp = {} if compare_error else json.loads(
+        (scene / f"cmp{tag}" / "comparison.json").read_text())
     true_m2 = truth["areas"]["outline_geodesic_area_m2"]
     lo, hi = report["area_interval_m2"]
     area = report["area_m2"]
@@ -122,11 +149,19 @@ def scene_row(atoll, work, island, outline, cond, args, size, frames, log, run_a
         "interval_m2": [lo, hi],
         "interval_holds": lo <= true_m2 <= hi,
         "interval_half_width": 0.5 * (hi - lo) / area,
-        "iou": cmp["iou"],
-        "boundary_offset_mean_m": cmp["boundary_offset_mean_m"],
-        "hausdorff_m": cmp["hausdorff_m"],
-        "centroid_offset_m": cmp["centroid_offset_m"],
+        "iou": cmp.get("iou"),
+        "boundary_offset_mean_m": cmp.get("boundary_offset_mean_m"),
+        "hausdorff_m": cmp.get("hausdorff_m"),
+        "centroid_offset_m": cmp.get("centroid_offset_m"),
+        "compare_error": compare_error,
         "alignment_rmse_m": report["alignment"]["rmse_m"],
+        # The observed sea surface (the products' datum) against the true sea at 0 m, and where a
+        # depth bias puts the reconstruction's sea.
+        "sea_offset_m": report.get("products", {}).get("height_datum_offset_m"),
+        "expected_sea_shift_m": truth.get("depth_bias_sea_shift_m"),
+        "pier_area_m2": truth["areas"]["pier_area_cells_m2"],
+        "neighbours": truth.get("neighbours", []),
+        "mainland": truth.get("mainland"),
     }
 
 
@@ -142,13 +177,17 @@ def markdown(rows):
             continue
         pe = r.get("area_points_error")
         points = "" if pe is None else f"{100 * pe:+.2f} %"
+        if r.get("compare_error"):
+            shape = "| compare failed (matrix.log) | | | "
+        else:
+            shape = (f"| {r['iou']:.3f} | {r['boundary_offset_mean_m']:.2f} m "
+                     f"| {r['hausdorff_m']:.1f} m | {r['centroid_offset_m']:.2f} m ")
         lines.append(
             f"| {r['island']} | {r['condition']} | {100 * r['area_error']:+.2f} % "
             f"| {points} "
             f"| {100 * r['area_paper_error']:+.1f} % "
             f"| {'yes' if r['interval_holds'] else 'no'} ({100 * r['interval_half_width']:.1f} %) "
-            f"| {r['iou']:.3f} | {r['boundary_offset_mean_m']:.2f} m | {r['hausdorff_m']:.1f} m "
-            f"| {r['centroid_offset_m']:.2f} m |")
+            f"{shape}|")
     ok = [r for r in rows if "error" not in r]
     noisy = [r for r in ok if r["condition"] != "clean"]
     if noisy:
@@ -200,7 +239,7 @@ def main():
             if only and cond not in only:
                 continue
             for i, (island, outline) in enumerate(outlines.items()):
-                if which == "first" and i > 0:
+                if (which == "first" and i > 0) or which not in ("all", "first", island):
                     continue
                 row = scene_row(a.atoll, work, island, outline, cond, args, a.size, a.frames, log,
                                 a.run_args.split(), a.tag)
