@@ -19,12 +19,14 @@ fn square() -> MultiPolygon<f64> {
 
 /// A small scene configuration: 8 frames at 192 × 108, model width 56.
 fn small() -> SynthConfig {
-    let mut cfg = SynthConfig::default();
-    cfg.orbit = OrbitConfig {
-        frames: 8,
-        width: 192,
-        height: 108,
-        ..OrbitConfig::default()
+    let mut cfg = SynthConfig {
+        orbit: OrbitConfig {
+            frames: 8,
+            width: 192,
+            height: 108,
+            ..OrbitConfig::default()
+        },
+        ..SynthConfig::default()
     };
     cfg.reconstruction.model_width = 56;
     cfg
@@ -222,7 +224,7 @@ fn mainland_rays_are_land_beyond_the_coast_to_the_frame_borders() {
     let frame = render_frame(&w, &orbit.cameras[0], false);
     let row = |v: usize| &frame.classes[v * 192..(v + 1) * 192];
     let v = (0..108)
-        .find(|v| row(*v).iter().any(|c| *c == PixelClass::Surroundings))
+        .find(|v| row(*v).contains(&PixelClass::Surroundings))
         .unwrap();
     assert!(row(v + 2).iter().all(|c| *c == PixelClass::Surroundings));
     assert!(frame.surroundings_coverage() > 0.01);
