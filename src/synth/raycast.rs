@@ -17,7 +17,7 @@ pub struct Hit {
     pub t: f64,
     /// What was hit.
     pub label: Label,
-    /// The heightfield cell hit, or `None` for open sea outside the raster.
+    /// The heightfield cell hit, or `None` for open sea outside the raster and for the mainland.
     pub cell: Option<usize>,
 }
 
