@@ -56,11 +56,81 @@ CONDITIONS = [
     # Mainland beyond a straight coast 600 m north of the island: a strip across the top of half
     # the frames, island in the masks.
     ("mainland 600 m", ["--profile", "realistic", "--mainland-distance", "600"], "first"),
-    # Twelve piers 12 m wide, 20-50 m long: island in the masks, not in the truth (8 % of it).
+    # Twelve piers 12 m wide, 20-50 m long: island in the masks, not in the truth (8 % of it):
+    # what structures outside the official outline do.
     ("piers", ["--profile", "realistic", "--piers", "12", "--pier-width", "12"], "first"),
+    # Piers in the official outline itself, as real harbour outlines draw them (the pier-rich
+    # island the script writes: 10-15 m wide, 60-140 m long).
+    ("realistic", ["--profile", "realistic"], "pier-rich"),
+    ("drift x2", ["--profile", "realistic", "--drift-deg", "0.16", "--drift-frac", "0.005",
+                  "--chunk-scale", "0.008"], "pier-rich"),
+    ("vertical error", ["--profile", "realistic", "--depth-bias", "0.005"], "pier-rich"),
     # A beach: the land meets the water at height 0, no seawall.
     ("beach shore", ["--profile", "realistic", "--shore-height", "0"], "all"),
 ]
+
+
+def pier_rich_island(path: pathlib.Path) -> None:
+    """A 420 m x 260 m island with rounded corners and eleven straight piers 10-15 m wide and
+    60-140 m long drawn into its outline, as harbour outlines draw them, in New York Harbor's
+    latitude band (lon/lat, WGS 84)."""
+    lat0, lon0 = 40.655, -74.035
+    a, b, r = 210.0, 130.0, 40.0  # half sides and corner radius, metres
+    body = []
+    for cx, cy, k0 in ((a - r, b - r, 0), (-(a - r), b - r, 90), (-(a - r), -(b - r), 180),
+                       ((a - r), -(b - r), 270)):
+        for k in range(k0, k0 + 91, 10):
+            t = math.radians(k)
+            body.append((cx + r * math.cos(t), cy + r * math.sin(t)))
+    # Piers on the long sides: (x along the side, side +1 north / -1 south, width, length).
+    piers = [(-150, 1, 12, 90), (-70, 1, 10, 140), (20, 1, 15, 60), (110, 1, 12, 120),
+             (-120, -1, 14, 100), (-20, -1, 10, 70), (80, -1, 12, 130), (150, -1, 15, 80)]
+    # And on the short sides: (y along the side, side +1 east / -1 west, width, length).
+    end_piers = [(-40, 1, 12, 110), (50, 1, 10, 60), (0, -1, 14, 90)]
+    ring = []
+    for p in body:
+        ring.append(p)
+    # Insert each pier into the ring as a rectangle on the straight part of its side.
+    def insert(points, make):
+        out = []
+        for i, p in enumerate(points):
+            out.append(p)
+            q = points[(i + 1) % len(points)]
+            out.extend(make(p, q))
+        return out
+    def long_side(p, q):
+        extra = []
+        for x, side, w, length in piers:
+            if abs(p[1] - side * b) < 1e-6 and abs(q[1] - side * b) < 1e-6 \
+                    and min(p[0], q[0]) < x - w / 2 and x + w / 2 < max(p[0], q[0]):
+                xs = [x - w / 2, x + w / 2] if q[0] > p[0] else [x + w / 2, x - w / 2]
+                y0, y1 = side * b, side * (b + length)
+                extra.append((xs, [(xs[0], y0), (xs[0], y1), (xs[1], y1), (xs[1], y0)]))
+        extra.sort(key=lambda e: e[0][0] if q[0] > p[0] else -e[0][0])
+        return [pt for _, pts in extra for pt in pts]
+    def short_side(p, q):
+        extra = []
+        for y, side, w, length in end_piers:
+            if abs(p[0] - side * a) < 1e-6 and abs(q[0] - side * a) < 1e-6 \
+                    and min(p[1], q[1]) < y - w / 2 and y + w / 2 < max(p[1], q[1]):
+                ys = [y - w / 2, y + w / 2] if q[1] > p[1] else [y + w / 2, y - w / 2]
+                x0, x1 = side * a, side * (a + length)
+                extra.append((ys, [(x0, ys[0]), (x1, ys[0]), (x1, ys[1]), (x0, ys[1])]))
+        extra.sort(key=lambda e: e[0][0] if q[1] > p[1] else -e[0][0])
+        return [pt for _, pts in extra for pt in pts]
+    ring = insert(insert(ring, long_side), short_side)
+    m_lat = 111_132.954 - 559.822 * math.cos(2 * math.radians(lat0))
+    m_lon = 111_412.84 * math.cos(math.radians(lat0))
+    coords = [[lon0 + x / m_lon, lat0 + y / m_lat] for x, y in ring]
+    coords.append(coords[0])
+    if signed_area(coords) < 0:
+        coords.reverse()
+    feature = {
+        "type": "Feature",
+        "properties": {"name": "Pier-rich island (420 m x 260 m, 11 piers)"},
+        "geometry": {"type": "Polygon", "coordinates": [coords]},
+    }
+    path.write_text(json.dumps(feature))
 
 
 def long_thin_island(path: pathlib.Path) -> None:
@@ -229,6 +299,10 @@ def main():
         thin = work / "long_thin.geojson"
         long_thin_island(thin)
         outlines["long thin"] = thin
+        # Only for the conditions that name it.
+        piers = work / "pier_rich.geojson"
+        pier_rich_island(piers)
+        outlines["pier-rich"] = piers
     if a.islands:
         keep = set(a.islands.split(","))
         outlines = {k: v for k, v in outlines.items() if k in keep}
@@ -239,7 +313,9 @@ def main():
             if only and cond not in only:
                 continue
             for i, (island, outline) in enumerate(outlines.items()):
-                if (which == "first" and i > 0) or which not in ("all", "first", island):
+                named_only = island == "pier-rich"
+                if (which == "first" and i > 0) or which not in ("all", "first", island) \
+                        or (named_only and which != island):
                     continue
                 row = scene_row(a.atoll, work, island, outline, cond, args, a.size, a.frames, log,
                                 a.run_args.split(), a.tag)
