@@ -18,21 +18,9 @@ const TEST_SCENE: [&str; 6] = ["--frames", "48", "--size", "960x540", "--seed", 
 
 /// Generates (once per test run) a scene under cargo's per-target temporary folder.
 fn scene(name: &str, extra: &[&str]) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("scenes")
-        .join(name);
-    let h = Harness::new();
-    let mut args: Vec<String> = vec!["synth".into(), liberty_outline().display().to_string()];
-    args.extend([
-        "--out".to_string(),
-        dir.display().to_string(),
-        "--force".into(),
-        "-q".into(),
-    ]);
-    args.extend(TEST_SCENE.iter().map(|s| s.to_string()));
-    args.extend(extra.iter().map(|s| s.to_string()));
-    h.atoll(&args).success();
-    dir
+    let mut args = TEST_SCENE.to_vec();
+    args.extend(extra);
+    common::liberty_scene(name, &args)
 }
 
 macro_rules! shared_scene {

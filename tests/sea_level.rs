@@ -130,3 +130,124 @@ fn the_report_holds_both_sea_levels_and_which_was_used() {
     assert_eq!(bad.code(), 2);
     assert!(bad.stderr().contains("--sea-level"), "{}", bad.stderr());
 }
+
+/// A realistic Liberty scene at the tests' size with `extra` synth options.
+fn realistic_scene(name: &str, extra: &[&str]) -> std::path::PathBuf {
+    let mut args = vec![
+        "--frames",
+        "48",
+        "--size",
+        "960x540",
+        "--seed",
+        "7",
+        "--profile",
+        "realistic",
+    ];
+    args.extend(extra);
+    common::liberty_scene(name, &args)
+}
+
+fn run_report(h: &Harness, scene: &std::path::Path, extra: &[&str]) -> serde_json::Value {
+    let out = h.path("out");
+    let mut args = vec![
+        "run".to_string(),
+        scene.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+        "--force".into(),
+        "-q".into(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    h.atoll(&args).success();
+    read_json(&out.join("report.json"))
+}
+
+fn area_error(report: &serde_json::Value, scene: &std::path::Path) -> f64 {
+    let truth = read_json(&scene.join("truth.json"));
+    let t = truth["areas"]["outline_geodesic_area_m2"].as_f64().unwrap();
+    report["area_m2"].as_f64().unwrap() / t - 1.0
+}
+
+#[test]
+fn a_reconstruction_whose_sea_is_metres_off_leaves_the_headline_alone() {
+    // A wide orbit (2.5 km) whose reconstructed depths are 0.5 % too long: the observed sea
+    // comes out about 6 m low. The probes on the GES datum do not follow it (the observed sea's
+    // probes put the shore metres inland: -12 % before the datum).
+    let scene = realistic_scene(
+        "datum-depth-bias",
+        &[
+            "--radius",
+            "2000",
+            "--altitude",
+            "1500",
+            "--depth-bias",
+            "0.005",
+        ],
+    );
+    let h = Harness::new();
+    let r = run_report(&h, &scene, &[]);
+    let s = &r["sea_level"];
+    assert_eq!(s["used"], "ges");
+    let observed = s["observed_m"].as_f64().unwrap();
+    assert!(observed < -4.0, "{s}");
+    let err = area_error(&r, &scene);
+    assert!(err.abs() < 0.025, "datum: {:+.2} %", 100.0 * err);
+    let obs = run_report(&h, &scene, &["--sea-level", "observed"]);
+    let err_obs = area_error(&obs, &scene);
+    assert!(err_obs < -0.05, "observed sea: {:+.2} %", 100.0 * err_obs);
+}
+
+#[test]
+fn a_neighbour_in_view_and_in_the_masks_is_set_apart() {
+    // A second island 300 m of water east, island in the masks and in the cloud (before: +86 %).
+    let scene = realistic_scene("datum-neighbour", &["--neighbour-distance", "300"]);
+    let h = Harness::new();
+    let r = run_report(&h, &scene, &[]);
+    let err = area_error(&r, &scene);
+    assert!(err.abs() < 0.015, "{:+.2} %", 100.0 * err);
+    let n = r["neighbours"].as_array().unwrap();
+    let big = &n[0];
+    assert!(
+        (big["distance_m"].as_f64().unwrap() - 300.0).abs() < 30.0,
+        "{big}"
+    );
+    assert!(big["centre_enu_m"][0].as_f64().unwrap() > 500.0, "{big}");
+    assert!(big["area_m2"].as_f64().unwrap() > 10_000.0, "{big}");
+    let orbit = r["orbit_centre_enu_m"].as_array().unwrap();
+    assert!(orbit[0].as_f64().unwrap().hypot(orbit[1].as_f64().unwrap()) < 20.0);
+    // The coastline products hold the island alone: its GeoJSON has one polygon.
+    let gj = read_json(&h.path("out/coastline.geojson"));
+    let kinds: Vec<&str> = gj["features"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|f| f["geometry"]["type"].as_str())
+        .collect();
+    assert!(
+        !kinds.is_empty()
+            && kinds
+                .iter()
+                .all(|k| *k == "Polygon" || *k == "MultiPolygon")
+    );
+    // Kept on request: the neighbour's land is measured too.
+    let all = run_report(&h, &scene, &["--include-neighbours"]);
+    assert!(area_error(&all, &scene) > 0.3);
+    assert!(all["neighbours"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn the_mainland_edge_in_the_masks_is_never_measured() {
+    // Land beyond a straight coast 600 m north, across the top of half the frames (before:
+    // +303 %).
+    let scene = realistic_scene("datum-mainland", &["--mainland-distance", "600"]);
+    let h = Harness::new();
+    let r = run_report(&h, &scene, &[]);
+    let err = area_error(&r, &scene);
+    assert!(err.abs() < 0.015, "{:+.2} %", 100.0 * err);
+    let n = r["neighbours"].as_array().unwrap();
+    assert!(
+        n.iter().any(|n| n["border_share"].as_f64().unwrap() > 0.5
+            && n["centre_enu_m"][1].as_f64().unwrap() > 400.0),
+        "{n:?}"
+    );
+}

@@ -14,7 +14,9 @@ use crate::camera::Camera;
 use crate::coastline::Coastline;
 use crate::geodesy::LocalFrame;
 use crate::raster::Raster;
-use geo::{Area, Centroid, Contains, Distance, Euclidean, MultiPolygon, Point, Polygon};
+use geo::{
+    Area, BoundingRect, Centroid, Contains, Distance, Euclidean, MultiPolygon, Point, Polygon,
+};
 use nalgebra::Vector3;
 
 /// Tuning of [`split_parts`].
@@ -27,6 +29,8 @@ pub struct PartsConfig {
     /// A part that crosses the frame's border in more than this share of the frames that see
     /// it is land beyond the view (default 0.5): never the island.
     pub max_border_share: f64,
+    /// Set-apart parts nearer than this to each other are one neighbour, metres (default 100).
+    pub cluster_gap_m: f64,
 }
 
 impl Default for PartsConfig {
@@ -35,6 +39,7 @@ impl Default for PartsConfig {
             include_neighbours: false,
             join_gap_m: 25.0,
             max_border_share: 0.5,
+            cluster_gap_m: 100.0,
         }
     }
 }
@@ -53,8 +58,10 @@ pub struct Neighbour {
     /// Frames whose view holds some of its outline.
     pub frames_seen: usize,
     /// Share of those frames in which its outline runs off the frame's border (near 1 for the
-    /// mainland's edge).
+    /// mainland's edge), its parts' shares weighted by their areas.
     pub border_share: f64,
+    /// Traced parts it is made of (a sparse cloud breaks land into many).
+    pub parts: usize,
 }
 
 /// Median distance of `cameras` from `centre` at height 0, metres (infinite without cameras).
@@ -139,7 +146,7 @@ pub fn split_parts(
         .or_else(|| nearest(false))
         .unwrap_or(0);
     let mut keep = Vec::new();
-    let mut neighbours = Vec::new();
+    let mut apart = Vec::new();
     for (i, p) in parts.iter().enumerate() {
         let gap = if i == main {
             0.0
@@ -148,19 +155,81 @@ pub fn split_parts(
         };
         if i == main || (gap < cfg.join_gap_m && !beyond_view(i)) {
             keep.push(i);
+        } else {
+            apart.push((i, gap));
+        }
+    }
+    // The set-apart parts that lie within `cluster_gap_m` of each other are one neighbour: a
+    // sparse cloud breaks another island or the mainland into many parts.
+    let mut group: Vec<usize> = (0..apart.len()).collect();
+    fn root(g: &mut [usize], mut i: usize) -> usize {
+        while g[i] != i {
+            g[i] = g[g[i]];
+            i = g[i];
+        }
+        i
+    }
+    let boxes: Vec<_> = apart
+        .iter()
+        .map(|(i, _)| parts[*i].bounding_rect())
+        .collect();
+    let near_boxes = |a: usize, b: usize| match (boxes[a], boxes[b]) {
+        (Some(p), Some(q)) => {
+            let dx = (p.min().x - q.max().x).max(q.min().x - p.max().x);
+            let dy = (p.min().y - q.max().y).max(q.min().y - p.max().y);
+            dx.max(dy) <= cfg.cluster_gap_m
+        }
+        _ => false,
+    };
+    for a in 0..apart.len() {
+        for b in a + 1..apart.len() {
+            if root(&mut group, a) != root(&mut group, b)
+                && near_boxes(a, b)
+                && Euclidean::distance(parts[apart[a].0], parts[apart[b].0]) <= cfg.cluster_gap_m
+            {
+                let (ra, rb) = (root(&mut group, a), root(&mut group, b));
+                group[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    let mut neighbours = Vec::new();
+    for r in 0..apart.len() {
+        let members: Vec<usize> = (0..apart.len())
+            .filter(|&k| root(&mut group, k) == r)
+            .collect();
+        if members.is_empty() {
             continue;
         }
-        let c = p.centroid().map_or(centre, |c| [c.x(), c.y()]);
+        let (mut area, mut cx, mut cy, mut share) = (0.0, 0.0, 0.0, 0.0);
+        let (mut distance, mut seen) = (f64::INFINITY, 0usize);
+        for &k in &members {
+            let (i, gap) = apart[k];
+            let a = parts[i].unsigned_area();
+            let c = parts[i].centroid().map_or(centre, |c| [c.x(), c.y()]);
+            area += a;
+            cx += a * c[0];
+            cy += a * c[1];
+            share += a * views[i].1;
+            distance = distance.min(gap);
+            seen = seen.max(views[i].0);
+        }
+        let c = if area > 0.0 {
+            [cx / area, cy / area]
+        } else {
+            centre
+        };
         let g = frame.enu_to_geodetic(&Vector3::new(c[0], c[1], sea_z_m));
         neighbours.push(Neighbour {
-            area_m2: p.unsigned_area(),
+            area_m2: area,
             centre_enu_m: c,
             centre_lonlat_deg: [g.longitude_deg, g.latitude_deg],
-            distance_m: gap,
-            frames_seen: views[i].0,
-            border_share: views[i].1,
+            distance_m: distance,
+            frames_seen: seen,
+            border_share: if area > 0.0 { share / area } else { 0.0 },
+            parts: members.len(),
         });
     }
+    neighbours.sort_by(|a, b| b.area_m2.total_cmp(&a.area_m2));
     (keep, neighbours)
 }
 
@@ -256,7 +325,11 @@ mod tests {
             for c in 0..spec.cols {
                 let [x, y] = spec.cell_centre(c, r);
                 let island = x.abs() < 30.0 && (y - island_y).abs() < 30.0;
-                let neighbour = (x - 370.0).abs() < 70.0 && y.abs() < 70.0;
+                // The neighbour in three pieces 10 m apart, as a sparse cloud traces it.
+                let neighbour = (x - 370.0).abs() < 70.0
+                    && y.abs() < 70.0
+                    && (x - 347.0).abs() > 5.0
+                    && (x - 393.0).abs() > 5.0;
                 let mainland = y > 450.0 && r + 1 < spec.rows && c > 0 && c + 1 < spec.cols;
                 if island || neighbour || mainland {
                     field.data[spec.index(c, r)] = 1.0;
@@ -284,7 +357,7 @@ mod tests {
     #[test]
     fn the_island_is_the_part_the_orbit_looks_at() {
         let coast = scene(0.0);
-        assert_eq!(coast.islands.len(), 3);
+        assert_eq!(coast.islands.len(), 5);
         let cams = orbit([0.0, 0.0]);
         let centre = orbit_centre(&cams, 0.0).unwrap();
         let (keep, neighbours) = split_parts(
@@ -303,6 +376,8 @@ mod tests {
         assert!(mainland.border_share > 0.5, "{mainland:?}");
         let other = neighbours.iter().find(|n| n.area_m2 < 1e5).unwrap();
         assert!((other.distance_m - 270.0).abs() < 3.0, "{other:?}");
+        assert_eq!(other.parts, 3);
+        assert!((other.centre_enu_m[0] - 370.0).abs() < 2.0, "{other:?}");
         assert!(other.frames_seen > 0);
         // Kept on request.
         let all = PartsConfig {
@@ -310,7 +385,7 @@ mod tests {
             ..PartsConfig::default()
         };
         let (keep, neighbours) = split_parts(&coast, centre, &cams, 0.0, &frame(), &all);
-        assert_eq!((keep.len(), neighbours.len()), (3, 0));
+        assert_eq!((keep.len(), neighbours.len()), (5, 0));
     }
 
     #[test]

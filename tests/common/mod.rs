@@ -137,22 +137,29 @@ pub const SMALL_SCENE: [&str; 8] = [
 /// Writes a small synthetic scene of the Liberty outline ([`SMALL_SCENE`], `seed`) under cargo's
 /// per-target temporary folder as `scenes/NAME` and returns its path.
 pub fn small_scene(name: &str, seed: u64) -> PathBuf {
+    let seed = seed.to_string();
+    let mut args: Vec<&str> = vec!["--seed", &seed];
+    args.extend(SMALL_SCENE);
+    liberty_scene(name, &args)
+}
+
+/// Writes a synthetic scene of the Liberty outline made with `atoll synth` and `args` under
+/// cargo's per-target temporary folder as `scenes/NAME` and returns its path.
+pub fn liberty_scene(name: &str, args: &[&str]) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
         .join("scenes")
         .join(name);
     let outline = repo_root().join("samples/liberty/outline.geojson");
-    let mut args: Vec<String> = vec![
+    let mut all: Vec<String> = vec![
         "synth".into(),
         outline.display().to_string(),
         "--out".into(),
         dir.display().to_string(),
         "--force".into(),
         "-q".into(),
-        "--seed".into(),
-        seed.to_string(),
     ];
-    args.extend(SMALL_SCENE.iter().map(|s| s.to_string()));
-    Harness::new().atoll(&args).success();
+    all.extend(args.iter().map(|s| s.to_string()));
+    Harness::new().atoll(&all).success();
     dir
 }
 
