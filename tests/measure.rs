@@ -7,11 +7,6 @@ use common::{files_below, read_json, repo_root, Harness};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// The Liberty Island outline shipped with the sample (NYC Open Data, nybb 16A).
-fn liberty_outline() -> PathBuf {
-    repo_root().join("samples/liberty/outline.geojson")
-}
-
 /// Scene size used by these tests: fewer, smaller frames than the default so each scene takes a
 /// few seconds, at the same geometry (the orbit frames the island the same way).
 const TEST_SCENE: [&str; 6] = ["--frames", "48", "--size", "960x540", "--seed", "7"];
