@@ -21,6 +21,7 @@ pub fn flag_hint(err: &anyhow::Error) -> Option<&'static str> {
     use atoll::remedy::{remedy_of, Remedy};
     Some(match err.chain().find_map(remedy_of)? {
         Remedy::AcceptPoorAlignment => "to measure anyway, give --accept-poor-alignment",
+        Remedy::AcceptPoorMasks => "to measure anyway, give --accept-poor-masks",
         Remedy::ReplaceOutput => "give --force to replace that folder and all it holds",
         Remedy::MinVotes => "--min-votes sets the votes an island point needs",
         Remedy::CpuDevice => "--device cpu runs on the CPU",

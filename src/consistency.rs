@@ -18,6 +18,7 @@
 //!
 //! Pure computation: angles in degrees at the edges, lengths in metres.
 
+pub mod agreement;
 pub mod polarity;
 
 use crate::camera::{Intrinsics, Pose};
@@ -45,6 +46,8 @@ pub struct ConsistencyConfig {
     pub accept_poor_alignment: bool,
     /// When masks are refused as inverted ([`polarity::check_polarity`]).
     pub polarity: polarity::PolarityConfig,
+    /// When masks are refused as not agreeing through the cloud ([`agreement::check_agreement`]).
+    pub agreement: agreement::AgreementConfig,
 }
 
 impl Default for ConsistencyConfig {
@@ -56,6 +59,7 @@ impl Default for ConsistencyConfig {
             max_fov_mismatch: Some(0.25),
             accept_poor_alignment: false,
             polarity: polarity::PolarityConfig::default(),
+            agreement: agreement::AgreementConfig::default(),
         }
     }
 }
@@ -142,6 +146,8 @@ pub struct Consistency {
     pub fov_vertical_deg: Option<[f64; 2]>,
     /// Checks that failed but were accepted on request, each as its message.
     pub accepted_failures: Vec<String>,
+    /// How far the masks agree with each other through the cloud ([`agreement`]).
+    pub masks: Option<agreement::MaskAgreement>,
 }
 
 /// RMS distance of points from their mean.

@@ -82,7 +82,10 @@ pub enum InputErrorKind {
     #[error("not a folder (missing, or a file); give the path of an existing folder")]
     NotAFolder,
     /// A mask folder without masks.
-    #[error("no *.png files in this folder; give the folder holding one mask PNG per frame")]
+    #[error(
+        "no *.png, *.jpg or *.jpeg files in this folder; give the folder holding one mask image \
+         per frame"
+    )]
     NoMasks,
     /// Two inputs disagree in number.
     #[error("found {found} {what}, expected {expected}")]

@@ -16,6 +16,7 @@ use crate::area::{
 };
 use crate::camera::{Camera, Intrinsics, Pose};
 use crate::cloud::PointCloud;
+use crate::consistency::agreement::{check_agreement, mask_agreement};
 use crate::consistency::polarity::{check_polarity, mask_shape};
 use crate::consistency::{
     check_alignment, check_fov, Consistency, ConsistencyConfig, ConsistencyError,
@@ -203,6 +204,9 @@ pub enum MeasureError {
          the masks folder"
     )]
     NoIslandInMasks,
+    /// The masks do not agree with each other through the cloud.
+    #[error(transparent)]
+    PoorMasks(crate::consistency::agreement::PoorMasks),
     /// The masks look inverted (island and sea swapped).
     #[error(transparent)]
     InvertedMasks(#[from] crate::consistency::polarity::InvertedMasks),
@@ -458,6 +462,17 @@ pub fn measure(
         frame_stats,
     } = main;
     let paper_counts = paper_voted.map(|p| p.counts);
+    let agreement = mask_agreement(&counts, &config.consistency.agreement);
+    let mut consistency = consistency;
+    consistency.masks = Some(agreement);
+    if let Err(e) = check_agreement(&agreement, &config.consistency.agreement) {
+        if config.consistency.agreement.accept_poor_masks {
+            log::warn!("accepted on request: {e}");
+            consistency.accepted_failures.push(e.to_string());
+        } else {
+            return Err(MeasureError::PoorMasks(e));
+        }
+    }
     let island = counts.classify(&config.vote.rule);
     let island_paper = paper_counts
         .as_ref()
@@ -595,6 +610,7 @@ fn cross_check(
         rotation_max_deg: rotations.worst_deg,
         fov_vertical_deg: None,
         accepted_failures,
+        masks: None,
     })
 }
 

@@ -94,6 +94,8 @@ pub struct RunConfig {
     pub georef: Option<GeorefConfig>,
     /// Which output folder the run may replace (by default only one atoll wrote).
     pub replace: ReplacePolicy,
+    /// How the masks' pixel values become island (soft masks, JPEG, 0/1 and instance masks).
+    pub mask_threshold: crate::io::masks::MaskThreshold,
 }
 
 /// What a run tells its caller while it works. Every method has an empty default.
@@ -201,7 +203,7 @@ pub fn measure_scene(
         StagedOutput::create_with(out, config.replace).map_err(RunError::CreateOutput)?;
     let tracking = ges::read_tracking_file(&inputs.tracking)?;
     let reconstruction = pilong::read_reconstruction_dir(&inputs.reconstruction)?;
-    let masks_source = MaskFiles::from_dir(&inputs.masks)?;
+    let masks_source = MaskFiles::from_dir(&inputs.masks)?.with_threshold(config.mask_threshold);
     let mask_paths = masks_source.paths().to_vec();
     let read_s = start.elapsed().as_secs_f64();
     log::info!(
@@ -346,7 +348,8 @@ fn place_measure_error(e: MeasureError, inputs: &ScenePaths) -> RunError {
     let input = match &e {
         MeasureError::NoIslandInMasks
         | MeasureError::AllMasksFull
-        | MeasureError::InvertedMasks(_) => &inputs.masks,
+        | MeasureError::InvertedMasks(_)
+        | MeasureError::PoorMasks(_) => &inputs.masks,
         MeasureError::Align(
             AlignError::Coincident {
                 which: Centres::Tracked,

@@ -25,6 +25,9 @@ pub enum Remedy {
     /// [`ReplacePolicy::Any`](crate::io::output::ReplacePolicy): replace an output folder
     /// atoll did not write.
     ReplaceOutput,
+    /// [`AgreementConfig::accept_poor_masks`](crate::consistency::agreement::AgreementConfig):
+    /// measure although the masks do not agree through the cloud.
+    AcceptPoorMasks,
     /// The vote rule's `min_votes`: the votes an island point needs.
     MinVotes,
     /// [`Device::Cpu`](crate::infer::Device): run the model on the CPU.
@@ -55,6 +58,7 @@ pub fn remedy_of(err: &(dyn Error + 'static)) -> Option<Remedy> {
     if let Some(e) = err.downcast_ref::<MeasureError>() {
         return match e {
             MeasureError::Inconsistent(c) => consistency(c),
+            MeasureError::PoorMasks(_) => Some(Remedy::AcceptPoorMasks),
             _ => None,
         };
     }

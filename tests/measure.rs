@@ -323,3 +323,35 @@ fn shipped_sample_runs() {
     let err = relative_error(&report, &sample);
     assert!(err.abs() < 0.05, "sample area off by {:.2} %", err * 100.0);
 }
+
+/// Masks rewritten by Pillow as segmenters and notebooks save them (`tests/pillow_masks.py`)
+/// measure the same island as the binary masks they came from.
+#[test]
+fn masks_as_segmenters_write_them_measure_the_same_island() {
+    let h = Harness::new();
+    let base = noisy_scene();
+    let reference = area(&run_scene(&h, base, &[]));
+    let script = repo_root().join("tests/pillow_masks.py");
+    for kind in ["jpeg", "soft", "rgba", "palette", "gray16", "ids"] {
+        let scene = h.path(&format!("scene-{kind}"));
+        for sub in ["footage", "reconstruction"] {
+            copy_scene(&base.join(sub), &scene.join(sub));
+        }
+        let masks = scene.join("masks");
+        let source = base.join("masks");
+        let args = [
+            script.to_str().unwrap(),
+            source.to_str().unwrap(),
+            masks.to_str().unwrap(),
+            kind,
+        ];
+        if common::external("python3", &args, "PyPI pillow").is_none() {
+            return;
+        }
+        let got = area(&run_scene(&h, &scene, &[]));
+        assert!(
+            (got / reference - 1.0).abs() < 0.005,
+            "{kind}: {got:.0} m² against {reference:.0} m² from the binary masks"
+        );
+    }
+}

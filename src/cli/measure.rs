@@ -10,6 +10,7 @@ use atoll::consistency::ConsistencyConfig;
 use atoll::drift::DriftConfig;
 use atoll::geodesy::Geodetic;
 use atoll::georef::{GeorefConfig, SeaLevelSource};
+use atoll::io::masks::MaskThreshold;
 use atoll::io::output::ReplacePolicy;
 use atoll::io::report::Report;
 use atoll::measure::{MeasureConfig, ProjectWith};
@@ -96,6 +97,15 @@ pub struct MeasureOptions {
     /// cameras (RMSE or camera rotations); the report records it under consistency.
     #[arg(long)]
     pub accept_poor_alignment: bool,
+    /// How mask pixels become island: `auto` (half the range, 128 of 255, unless no pixel
+    /// reaches it: then every non-zero pixel, as 0/1 and instance masks hold), `nonzero`, or a
+    /// fraction of the range in (0, 1] (soft masks, probabilities, JPEG).
+    #[arg(long, default_value = "auto", value_name = "auto|nonzero|F")]
+    pub mask_threshold: String,
+    /// Measure even when the masks do not agree with each other through the cloud (masks of
+    /// another render, shifted, out of order); the report records it under consistency.
+    #[arg(long)]
+    pub accept_poor_masks: bool,
     /// Robust alignment: drop frames whose residual exceeds the median by this many MADs.
     #[arg(long, value_name = "K")]
     pub outlier_mads: Option<f64>,
@@ -170,6 +180,26 @@ pub struct MeasureOptions {
     pub seed: u64,
 }
 
+impl MeasureOptions {
+    /// `--mask-threshold`: `auto`, `nonzero` or a fraction in (0, 1].
+    fn mask_threshold(&self) -> Result<MaskThreshold, UsageError> {
+        let t = match self.mask_threshold.trim().to_ascii_lowercase().as_str() {
+            "auto" => MaskThreshold::Auto,
+            "nonzero" | "non-zero" => MaskThreshold::NonZero,
+            f => MaskThreshold::Fraction(f.parse::<f64>().unwrap_or(f64::NAN)),
+        };
+        if t.is_valid() {
+            Ok(t)
+        } else {
+            Err(UsageError(format!(
+                "--mask-threshold must be auto, nonzero or a fraction of the range in (0, 1], \
+                 got {:?}",
+                self.mask_threshold
+            )))
+        }
+    }
+}
+
 /// `--sea-level`: `ges`, `observed` or a finite height in metres.
 fn parse_sea_level(s: &str) -> Result<SeaLevelSource, UsageError> {
     match s.trim().to_ascii_lowercase().as_str() {
@@ -230,6 +260,7 @@ impl MeasureOptions {
             measure: self.to_config()?,
             georef: self.to_georef_config()?,
             replace: ReplacePolicy::default(),
+            mask_threshold: self.mask_threshold()?,
         })
     }
 
@@ -288,6 +319,10 @@ impl MeasureOptions {
             paper_pass: !self.no_paper,
             consistency: ConsistencyConfig {
                 accept_poor_alignment: self.accept_poor_alignment,
+                agreement: atoll::consistency::agreement::AgreementConfig {
+                    accept_poor_masks: self.accept_poor_masks,
+                    ..Default::default()
+                },
                 ..ConsistencyConfig::default()
             },
             drift: DriftConfig {

@@ -1,9 +1,16 @@
-//! Island mask PNGs, one per frame: a pixel is island when any colour channel is non-zero
-//! (alpha is ignored).
+//! Island masks, one per frame, as segmenters write them: PNG or JPEG, binary, 0/1, instance ids
+//! or soft (probabilities). A pixel's level is the largest of its colour channels (alpha is
+//! ignored), and [`MaskThreshold`] makes it island: by default half the range (128 of 255),
+//! unless no pixel reaches it, when every non-zero pixel is island (0/1 and instance masks).
 //!
 //! Any PNG colour type and bit depth is read (grey, grey + alpha, RGB, RGBA and palette at 1, 2,
-//! 4, 8 or 16 bits; palettes and low depths are expanded by the decoder). Masks are written as
-//! 1-bit greyscale PNGs (0 = background, 1 = island, shown white), which every PNG reader takes.
+//! 4, 8 or 16 bits; palettes and low depths are expanded by the decoder), and baseline or
+//! progressive JPEG (through the `image` crate). Masks are written as 1-bit greyscale PNGs
+//! (0 = background, 1 = island, shown white), which every PNG reader takes.
+
+mod levels;
+
+pub use levels::{island_flags, MaskThreshold};
 
 use std::cmp::Ordering;
 use std::fs::File;
@@ -28,6 +35,12 @@ pub enum MaskError {
     /// The bytes are not a readable PNG.
     #[error("not a readable PNG: {0}")]
     Decode(#[from] png::DecodingError),
+    /// The bytes start as a JPEG but are not a readable one.
+    #[error("not a readable JPEG: {0}")]
+    Jpeg(image::ImageError),
+    /// The stream could not be read.
+    #[error("cannot read: {0}")]
+    Io(#[from] std::io::Error),
     /// The image is too large to be a frame mask.
     #[error("image size {width}×{height} exceeds the {MAX_MASK_PIXELS}-pixel limit for masks")]
     TooLarge {
@@ -83,23 +96,6 @@ pub enum MaskError {
     Encode(#[from] png::EncodingError),
 }
 
-/// Appends the island flags of one decoded row: `samples` values per pixel of `bytes` bytes
-/// each, of which the first `colours` are colour channels.
-fn push_row(row: &[u8], width: usize, layout: (usize, usize, usize), bits: &mut Vec<bool>) {
-    let (samples, colours, bytes) = layout;
-    let pixel = samples * bytes;
-    if pixel == 1 {
-        bits.extend(row.iter().take(width).map(|&b| b != 0));
-    } else {
-        let colour_bytes = colours * bytes;
-        bits.extend(
-            row.chunks_exact(pixel)
-                .take(width)
-                .map(|p| p.iter().take(colour_bytes).any(|&b| b != 0)),
-        );
-    }
-}
-
 /// Appends the `width` pixels of a packed 1-bit row (most significant bit first) to `bits`.
 fn push_packed_row(row: &[u8], width: usize, bits: &mut Vec<bool>) {
     /// Each byte's eight pixels, the most significant bit first.
@@ -125,8 +121,8 @@ fn push_packed_row(row: &[u8], width: usize, bits: &mut Vec<bool>) {
     }
 }
 
-/// Reads a mask PNG (any colour type and bit depth; see the module docs). Pixel (u, v) is
-/// column u, row v from the top-left.
+/// Reads a mask PNG or JPEG (any colour type and bit depth; see the module docs) with the
+/// default [`MaskThreshold`]. Pixel (u, v) is column u, row v from the top-left.
 ///
 /// ```
 /// use atoll::io::masks::{read_mask, write_mask};
@@ -137,6 +133,27 @@ fn push_packed_row(row: &[u8], width: usize, bits: &mut Vec<bool>) {
 /// assert_eq!(read_mask(std::io::Cursor::new(&png)).unwrap(), mask);
 /// ```
 pub fn read_mask<R: BufRead + Seek>(r: R) -> Result<Mask, MaskError> {
+    read_mask_with(r, MaskThreshold::default())
+}
+
+/// [`read_mask`] with the threshold `t`.
+///
+/// ```
+/// use atoll::io::masks::{read_mask_with, MaskThreshold};
+/// // An 8-bit soft mask, 2 × 1: 0.3 and 0.8 of the range, written by any PNG encoder.
+/// let mut png = Vec::new();
+/// let mut e = png::Encoder::new(&mut png, 2, 1);
+/// e.set_color(png::ColorType::Grayscale);
+/// e.write_header().unwrap().write_image_data(&[77, 204]).unwrap();
+/// let m = read_mask_with(std::io::Cursor::new(&png), MaskThreshold::Auto).unwrap();
+/// assert_eq!(m.bits(), [false, true]);
+/// let m = read_mask_with(std::io::Cursor::new(&png), MaskThreshold::Fraction(0.25)).unwrap();
+/// assert_eq!(m.bits(), [true, true]);
+/// ```
+pub fn read_mask_with<R: BufRead + Seek>(mut r: R, t: MaskThreshold) -> Result<Mask, MaskError> {
+    if levels::is_jpeg(&mut r)? {
+        return levels::read_jpeg(r, t);
+    }
     let mut decoder = png::Decoder::new(r);
     decoder.set_transformations(Transformations::EXPAND);
     decoder.set_ignore_text_chunk(true);
@@ -165,19 +182,21 @@ pub fn read_mask<R: BufRead + Seek>(r: R) -> Result<Mask, MaskError> {
             push_packed_row(row.data(), w, &mut bits);
         }
     } else {
-        push_expanded_rows(&mut reader, width, height, &mut bits)?;
+        let mut levels = Vec::with_capacity((w * h).min(INITIAL_RESERVE_PIXELS));
+        push_expanded_rows(&mut reader, width, height, &mut levels)?;
+        bits = island_flags(&levels, t);
     }
     // A short stream is reported by the decoder; this guards the invariant all the same.
     let rows = bits.len() / w.max(1);
     Mask::new(width, height, bits).ok_or(MaskError::Truncated { rows, height })
 }
 
-/// Appends the pixels of every row `reader` decodes, expanded by the decoder, to `bits`.
+/// Appends the levels of every row `reader` decodes, expanded by the decoder, to `levels`.
 fn push_expanded_rows<R: BufRead + Seek>(
     reader: &mut png::Reader<R>,
     width: u32,
     height: u32,
-    bits: &mut Vec<bool>,
+    levels: &mut Vec<u16>,
 ) -> Result<(), MaskError> {
     let interlaced = reader.info().interlaced;
     let (color, depth) = reader.output_color_type();
@@ -203,12 +222,12 @@ fn push_expanded_rows<R: BufRead + Seek>(
         let mut buf = vec![0u8; size];
         let info = reader.next_frame(&mut buf)?;
         for row in buf.chunks_exact(info.line_size.max(1)).take(h) {
-            push_row(row, w, layout, bits);
+            levels::push_levels(row, w, layout, levels);
         }
     } else {
         // Row by row: memory grows only with rows that really decode.
         while let Some(row) = reader.next_row()? {
-            push_row(row.data(), w, layout, bits);
+            levels::push_levels(row.data(), w, layout, levels);
         }
     }
     Ok(())
@@ -222,11 +241,16 @@ fn push_expanded_rows<R: BufRead + Seek>(
 /// assert!(e.to_string().starts_with("no/such/mask.png: cannot read"));
 /// ```
 pub fn read_mask_file(path: &Path) -> Result<Mask, InputError> {
-    let file = File::open(path).map_err(|e| InputError::new(path, e))?;
-    read_mask(BufReader::with_capacity(1 << 16, file)).map_err(|e| InputError::new(path, e))
+    read_mask_file_with(path, MaskThreshold::default())
 }
 
-/// The width and height in pixels of the PNG at `path`, from its header only (cheap).
+/// [`read_mask_file`] with the threshold `t`.
+pub fn read_mask_file_with(path: &Path, t: MaskThreshold) -> Result<Mask, InputError> {
+    let file = File::open(path).map_err(|e| InputError::new(path, e))?;
+    read_mask_with(BufReader::with_capacity(1 << 16, file), t).map_err(|e| InputError::new(path, e))
+}
+
+/// The width and height in pixels of the PNG or JPEG at `path`, from its header only (cheap).
 ///
 /// ```
 /// use atoll::io::masks::{read_mask_size_file, write_mask};
@@ -238,7 +262,11 @@ pub fn read_mask_file(path: &Path) -> Result<Mask, InputError> {
 /// ```
 pub fn read_mask_size_file(path: &Path) -> Result<(u32, u32), InputError> {
     let file = File::open(path).map_err(|e| InputError::new(path, e))?;
-    let mut decoder = png::Decoder::new(BufReader::with_capacity(4096, file));
+    let mut r = BufReader::with_capacity(4096, file);
+    if levels::is_jpeg(&mut r).map_err(|e| InputError::new(path, e))? {
+        return levels::jpeg_size(r).map_err(|e| InputError::new(path, e));
+    }
+    let mut decoder = png::Decoder::new(r);
     let info = decoder
         .read_header_info()
         .map_err(|e| InputError::new(path, MaskError::from(e)))?;
@@ -334,6 +362,7 @@ pub(crate) fn natural_cmp(a: &str, b: &str) -> Ordering {
 #[derive(Debug, Clone)]
 pub struct MaskFiles {
     paths: Vec<PathBuf>,
+    threshold: MaskThreshold,
     /// The first mask's size, from its header, read once (`None` when it has none).
     first_size: OnceLock<Option<(u32, u32)>>,
 }
@@ -343,13 +372,22 @@ impl MaskFiles {
     pub fn new(paths: Vec<PathBuf>) -> MaskFiles {
         MaskFiles {
             paths,
+            threshold: MaskThreshold::default(),
             first_size: OnceLock::new(),
+        }
+    }
+
+    /// The same files read with the threshold `t`.
+    pub fn with_threshold(self, t: MaskThreshold) -> MaskFiles {
+        MaskFiles {
+            threshold: t,
+            ..self
         }
     }
 
     /// Reads mask `index`, checking its size against the first mask's.
     fn read_checked(&self, path: &Path) -> Result<Mask, InputError> {
-        let mask = read_mask_file(path)?;
+        let mask = read_mask_file_with(path, self.threshold)?;
         let first = self.paths.first().map(PathBuf::as_path);
         let first_size = *self
             .first_size
@@ -398,9 +436,9 @@ impl crate::measure::MaskSource for MaskFiles {
     }
 }
 
-/// The `*.png` files (extension in any case) of `dir`, in natural name order, so that
-/// `frame_2.png` comes before `frame_10.png` (zero-padded names keep their order). Fails when
-/// the folder cannot be read or holds no PNG.
+/// The `*.png`, `*.jpg` and `*.jpeg` files (extension in any case) of `dir`, in natural name
+/// order, so that `frame_2.png` comes before `frame_10.png` (zero-padded names keep their
+/// order). Fails when the folder cannot be read or holds no mask image.
 ///
 /// ```
 /// use atoll::io::masks::{list_masks, write_mask};
@@ -419,9 +457,11 @@ pub fn list_masks(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
     let mut found = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(|e| InputError::new(dir, e))? {
         let path = entry.map_err(|e| InputError::new(dir, e))?.path();
-        let is_png = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        let is_png = path.extension().is_some_and(|e| {
+            ["png", "jpg", "jpeg"]
+                .iter()
+                .any(|k| e.eq_ignore_ascii_case(k))
+        });
         if is_png && path.is_file() {
             let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
             found.push((name.unwrap_or_default(), path));
@@ -528,6 +568,9 @@ mod tests {
 
     #[test]
     fn every_layout_reads_as_non_zero_colour() {
+        fn nonzero(c: Cursor<&[u8]>) -> Result<Mask, MaskError> {
+            read_mask_with(c, MaskThreshold::NonZero)
+        }
         // Pixels: 0 = background, then three island pixels in various guises.
         let want = vec![false, true, true, true];
         let gray16 = encode(
@@ -537,13 +580,13 @@ mod tests {
             BitDepth::Sixteen,
             &[0, 0, 0, 1, 1, 0, 255, 255],
         );
-        assert_eq!(read_mask(Cursor::new(&gray16[..])).unwrap().bits(), want);
+        assert_eq!(nonzero(Cursor::new(&gray16[..])).unwrap().bits(), want);
         // 1, 2 and 4 bit grey: 4 pixels packed in one byte or fewer.
         let g1 = encode(4, 1, ColorType::Grayscale, BitDepth::One, &[0b0111_0000]);
         let g2 = encode(4, 1, ColorType::Grayscale, BitDepth::Two, &[0b0001_1011]);
         let g4 = encode(4, 1, ColorType::Grayscale, BitDepth::Four, &[0x01, 0xf3]);
         for png in [g1, g2, g4] {
-            assert_eq!(read_mask(Cursor::new(&png[..])).unwrap().bits(), want);
+            assert_eq!(nonzero(Cursor::new(&png[..])).unwrap().bits(), want);
         }
         // Grey + alpha: alpha alone does not make island.
         let ga = encode(
@@ -553,7 +596,7 @@ mod tests {
             BitDepth::Eight,
             &[0, 255, 1, 0, 9, 9, 255, 255],
         );
-        assert_eq!(read_mask(Cursor::new(&ga[..])).unwrap().bits(), want);
+        assert_eq!(nonzero(Cursor::new(&ga[..])).unwrap().bits(), want);
         // RGB with only blue set; RGBA16 with only the low byte of green set.
         let rgb = encode(
             4,
@@ -562,14 +605,14 @@ mod tests {
             BitDepth::Eight,
             &[0, 0, 0, 0, 0, 1, 5, 0, 0, 1, 1, 1],
         );
-        assert_eq!(read_mask(Cursor::new(&rgb[..])).unwrap().bits(), want);
+        assert_eq!(nonzero(Cursor::new(&rgb[..])).unwrap().bits(), want);
         let mut rgba16 = vec![0u8; 32];
         rgba16[6] = 255; // pixel 0: alpha only
         rgba16[8 + 3] = 1; // pixel 1: green low byte
         rgba16[16] = 128; // pixel 2: red high byte
         rgba16[24 + 5] = 7; // pixel 3: blue low byte
         let png = encode(4, 1, ColorType::Rgba, BitDepth::Sixteen, &rgba16);
-        assert_eq!(read_mask(Cursor::new(&png[..])).unwrap().bits(), want);
+        assert_eq!(nonzero(Cursor::new(&png[..])).unwrap().bits(), want);
         // Palette: entry 0 black, 1 white, 2 dark blue; 2-bit indices; a tRNS chunk too.
         let palette = encode_with(
             4,
@@ -582,7 +625,64 @@ mod tests {
                 e.set_trns(vec![0, 255, 255]);
             },
         );
-        assert_eq!(read_mask(Cursor::new(&palette[..])).unwrap().bits(), want);
+        assert_eq!(nonzero(Cursor::new(&palette[..])).unwrap().bits(), want);
+    }
+
+    #[test]
+    fn the_default_threshold_reads_soft_and_label_masks() {
+        // Soft 8-bit: 0.1, 0.49, 0.51, 1.0 of the range; half the range is island.
+        let soft = encode(
+            4,
+            1,
+            ColorType::Grayscale,
+            BitDepth::Eight,
+            &[26, 125, 131, 255],
+        );
+        let want = [false, false, true, true];
+        assert_eq!(read_mask(Cursor::new(&soft[..])).unwrap().bits(), want);
+        // 0/1 and instance ids (1, 2, 3) stay island wherever non-zero.
+        let ids = encode(4, 1, ColorType::Grayscale, BitDepth::Eight, &[0, 1, 2, 3]);
+        let want = [false, true, true, true];
+        assert_eq!(read_mask(Cursor::new(&ids[..])).unwrap().bits(), want);
+        // 16-bit probabilities: the same half.
+        let p16 = encode(
+            2,
+            1,
+            ColorType::Grayscale,
+            BitDepth::Sixteen,
+            &[0x7f, 0x00, 0x81, 0x00],
+        );
+        assert_eq!(
+            read_mask(Cursor::new(&p16[..])).unwrap().bits(),
+            [false, true]
+        );
+        // A threshold of a fifth takes the 0.49 pixel too.
+        let fifth = read_mask_with(Cursor::new(&soft[..]), MaskThreshold::Fraction(0.2)).unwrap();
+        assert_eq!(fifth.bits(), [false, true, true, true]);
+    }
+
+    #[test]
+    fn jpeg_masks_are_read_at_half_the_range() {
+        // A JPEG written by the image crate: a bright square on black, with JPEG's ringing.
+        let (w, h) = (64u32, 48u32);
+        let img = image::GrayImage::from_fn(w, h, |x, y| {
+            image::Luma([if (16..48).contains(&x) && (12..36).contains(&y) {
+                250
+            } else {
+                5
+            }])
+        });
+        let mut jpg = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpg, 80)
+            .encode_image(&img)
+            .unwrap();
+        let m = read_mask(Cursor::new(&jpg[..])).unwrap();
+        assert_eq!((m.width(), m.height()), (w, h));
+        let island = m.bits().iter().filter(|b| **b).count();
+        assert!((island as i64 - 32 * 24).abs() <= 40, "{island}");
+        assert!(m.get(32, 24) && !m.get(2, 2));
+        // A damaged JPEG is an error, not a panic.
+        assert!(read_mask(Cursor::new(&jpg[..jpg.len() / 3])).is_err());
     }
 
     #[test]

@@ -1,0 +1,118 @@
+//! Mask agreement: do the masks agree with each other through the cloud?
+//!
+//! With the poses checked, the masks are the one input that can still silently decide the result.
+//! Masks of this render, seen through its cameras, agree: a point of the island is inside the
+//! mask in most frames that see it, a point of the sea in few. Masks of another render, masks
+//! shifted in the frame, a listing one frame off for part of the sequence: each frame then marks
+//! other points, and the points some mask calls island get split votes. [`mask_agreement`]
+//! measures that on the vote's counts, and [`check_agreement`] refuses masks that do not fit the
+//! cloud. Pure computation.
+
+use crate::vote::VoteCounts;
+
+/// How far the masks agree through the cloud.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct MaskAgreement {
+    /// Points seen by at least the configured number of views that some mask calls island.
+    pub points: usize,
+    /// Share of them whose vote fraction (island votes over views) lies in the ambiguous middle,
+    /// between [`AgreementConfig::ambiguous`]'s bounds.
+    pub ambiguous_share: f64,
+    /// Share of them that most of their views call island.
+    pub island_share: f64,
+}
+
+/// Tuning of [`check_agreement`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgreementConfig {
+    /// Views a point needs to count (default 5).
+    pub min_views: u16,
+    /// The ambiguous vote fractions, exclusive bounds (default 0.25 and 0.75).
+    pub ambiguous: [f64; 2],
+    /// Largest ambiguous share accepted (default 0.35; on the accuracy matrix's scenes it is
+    /// 0.05-0.20, with masks shifted by a tenth of the frame or of another render 0.4-0.7,
+    /// docs/robustness.md).
+    pub max_ambiguous_share: f64,
+    /// Go on with masks that do not fit, and record it (default false).
+    pub accept_poor_masks: bool,
+}
+
+impl Default for AgreementConfig {
+    fn default() -> Self {
+        AgreementConfig {
+            min_views: 5,
+            ambiguous: [0.25, 0.75],
+            max_ambiguous_share: 0.35,
+            accept_poor_masks: false,
+        }
+    }
+}
+
+/// Masks that do not agree with each other through the cloud.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "the masks do not agree with each other through the cloud: {:.0} % of the {points} points \
+     that some mask calls island get split votes (at most {:.0} % is accepted); the masks must \
+     be this render's frames, in frame order, unshifted",
+    100.0 * ambiguous_share,
+    100.0 * limit
+)]
+pub struct PoorMasks {
+    /// The ambiguous share measured.
+    pub ambiguous_share: f64,
+    /// The largest accepted.
+    pub limit: f64,
+    /// Points it was measured on.
+    pub points: usize,
+}
+
+/// The masks' agreement on the vote's `counts`.
+///
+/// ```
+/// use atoll::consistency::agreement::{mask_agreement, AgreementConfig};
+/// use atoll::vote::VoteCounts;
+/// let mut c = VoteCounts::new(4);
+/// // Two island points seen 10 times, voted 10 and 9 times; one split 5 of 10; one sea point.
+/// c.visible = vec![10, 10, 10, 10];
+/// c.votes = vec![10, 9, 5, 0];
+/// let a = mask_agreement(&c, &AgreementConfig::default());
+/// assert_eq!(a.points, 3); // the sea point no mask calls island is not counted
+/// assert!((a.ambiguous_share - 1.0 / 3.0).abs() < 1e-12);
+/// ```
+pub fn mask_agreement(counts: &VoteCounts, cfg: &AgreementConfig) -> MaskAgreement {
+    let (mut points, mut ambiguous, mut island) = (0usize, 0usize, 0usize);
+    let [lo, hi] = cfg.ambiguous;
+    for (&v, &n) in counts.votes.iter().zip(&counts.visible) {
+        if n < cfg.min_views.max(1) || v == 0 {
+            continue;
+        }
+        points += 1;
+        let f = f64::from(v) / f64::from(n);
+        ambiguous += usize::from(f > lo && f < hi);
+        island += usize::from(f >= 0.5);
+    }
+    let share = |k: usize| {
+        if points > 0 {
+            k as f64 / points as f64
+        } else {
+            0.0
+        }
+    };
+    MaskAgreement {
+        points,
+        ambiguous_share: share(ambiguous),
+        island_share: share(island),
+    }
+}
+
+/// Refuses masks whose agreement `a` is below what `cfg` accepts (unless it accepts poor masks).
+pub fn check_agreement(a: &MaskAgreement, cfg: &AgreementConfig) -> Result<(), PoorMasks> {
+    if a.points == 0 || a.ambiguous_share <= cfg.max_ambiguous_share {
+        return Ok(());
+    }
+    Err(PoorMasks {
+        ambiguous_share: a.ambiguous_share,
+        limit: cfg.max_ambiguous_share,
+        points: a.points,
+    })
+}
