@@ -472,6 +472,12 @@ pub fn measure(
         } else {
             return Err(MeasureError::PoorMasks(e));
         }
+    } else if agreement.ambiguous_share > config.consistency.agreement.warn_ambiguous_share {
+        log::warn!(
+            "the masks agree less than usual through the cloud: {:.0} % of the points some mask \
+             calls island get split votes (0-20 % on well-matched masks)",
+            100.0 * agreement.ambiguous_share
+        );
     }
     let island = counts.classify(&config.vote.rule);
     let island_paper = paper_counts

@@ -484,6 +484,32 @@ fn inverted_masks_are_refused_naming_the_masks_folder() {
 }
 
 #[test]
+fn masks_shifted_by_a_quarter_of_the_frame_are_refused() {
+    // Masks of another render, or a listing gone wrong: every mask shifted right by a quarter of
+    // its width (wrapping round). Before the agreement gate: exit 0 with a seventh of the area.
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    map_masks(&scene, |m| {
+        let (w, hh) = (m.width() as usize, m.height() as usize);
+        let bits = (0..w * hh)
+            .map(|i| {
+                let (u, v) = (i % w, i / w);
+                m.bits()[v * w + (u + w - w / 4) % w]
+            })
+            .collect();
+        atoll::mask::Mask::new(m.width(), m.height(), bits).unwrap()
+    });
+    let masks = scene.join("masks");
+    let err = run_fails(&h, &scene, &masks);
+    let expected = format!(
+        "{}: the masks do not agree with each other through the cloud",
+        masks.display()
+    );
+    assert!(err.contains(&expected), "{err}");
+    assert!(err.contains("--accept-poor-masks"), "{err}");
+}
+
+#[test]
 fn masks_all_white_but_one_are_measured() {
     // Only when every mask is full is the segmentation refused: one frame with sea is enough.
     let h = Harness::new();

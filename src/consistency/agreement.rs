@@ -29,10 +29,16 @@ pub struct AgreementConfig {
     pub min_views: u16,
     /// The ambiguous vote fractions, exclusive bounds (default 0.25 and 0.75).
     pub ambiguous: [f64; 2],
-    /// Largest ambiguous share accepted (default 0.35; on the accuracy matrix's scenes it is
-    /// 0.05-0.20, with masks shifted by a tenth of the frame or of another render 0.4-0.7,
-    /// docs/robustness.md).
+    /// Largest ambiguous share accepted (default 0.30; on the accuracy matrix's 35 scenes it
+    /// is 0.01-0.20, with masks shifted by 3 % or 10 % of the frame width 0.27-0.62 and in
+    /// reverse order 0.27-0.34; docs/robustness.md).
     pub max_ambiguous_share: f64,
+    /// Above this ambiguous share the masks are warned about (default 0.22).
+    pub warn_ambiguous_share: f64,
+    /// Smallest share of the points some mask calls island that most of their views call
+    /// island (default 0.5; 0.71-0.98 on the matrix's scenes, 0.01-0.05 with masks shifted by a
+    /// quarter of the frame, where few points get split votes because no two masks agree).
+    pub min_island_share: f64,
     /// Go on with masks that do not fit, and record it (default false).
     pub accept_poor_masks: bool,
 }
@@ -42,7 +48,9 @@ impl Default for AgreementConfig {
         AgreementConfig {
             min_views: 5,
             ambiguous: [0.25, 0.75],
-            max_ambiguous_share: 0.35,
+            max_ambiguous_share: 0.30,
+            warn_ambiguous_share: 0.22,
+            min_island_share: 0.5,
             accept_poor_masks: false,
         }
     }
@@ -51,17 +59,24 @@ impl Default for AgreementConfig {
 /// Masks that do not agree with each other through the cloud.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "the masks do not agree with each other through the cloud: {:.0} % of the {points} points \
-     that some mask calls island get split votes (at most {:.0} % is accepted); the masks must \
-     be this render's frames, in frame order, unshifted",
+    "the masks do not agree with each other through the cloud: of the {points} points that \
+     some mask calls island, {:.0} % get split votes and {:.0} % are island in most of their \
+     views (accepted: at most {:.0} % split, at least {:.0} % island); the masks must be this \
+     render's frames, in frame order, unshifted",
     100.0 * ambiguous_share,
-    100.0 * limit
+    100.0 * island_share,
+    100.0 * max_ambiguous,
+    100.0 * min_island
 )]
 pub struct PoorMasks {
     /// The ambiguous share measured.
     pub ambiguous_share: f64,
-    /// The largest accepted.
-    pub limit: f64,
+    /// The island share measured.
+    pub island_share: f64,
+    /// The largest ambiguous share accepted.
+    pub max_ambiguous: f64,
+    /// The smallest island share accepted.
+    pub min_island: f64,
     /// Points it was measured on.
     pub points: usize,
 }
@@ -105,14 +120,29 @@ pub fn mask_agreement(counts: &VoteCounts, cfg: &AgreementConfig) -> MaskAgreeme
     }
 }
 
-/// Refuses masks whose agreement `a` is below what `cfg` accepts (unless it accepts poor masks).
+/// Refuses masks whose agreement `a` is below what `cfg` accepts: too many split votes, or too
+/// few points that most views call island.
+///
+/// ```
+/// use atoll::consistency::agreement::{check_agreement, AgreementConfig, MaskAgreement};
+/// let cfg = AgreementConfig::default();
+/// let good = MaskAgreement { points: 50_000, ambiguous_share: 0.07, island_share: 0.92 };
+/// assert!(check_agreement(&good, &cfg).is_ok());
+/// // Masks shifted by a quarter of the frame: no two agree, so few votes split either.
+/// let shifted = MaskAgreement { points: 50_000, ambiguous_share: 0.21, island_share: 0.01 };
+/// assert!(check_agreement(&shifted, &cfg).is_err());
+/// ```
 pub fn check_agreement(a: &MaskAgreement, cfg: &AgreementConfig) -> Result<(), PoorMasks> {
-    if a.points == 0 || a.ambiguous_share <= cfg.max_ambiguous_share {
+    if a.points == 0
+        || (a.ambiguous_share <= cfg.max_ambiguous_share && a.island_share >= cfg.min_island_share)
+    {
         return Ok(());
     }
     Err(PoorMasks {
         ambiguous_share: a.ambiguous_share,
-        limit: cfg.max_ambiguous_share,
+        island_share: a.island_share,
+        max_ambiguous: cfg.max_ambiguous_share,
+        min_island: cfg.min_island_share,
         points: a.points,
     })
 }
