@@ -19,6 +19,7 @@
 //! Pure computation: angles in degrees at the edges, lengths in metres.
 
 pub mod agreement;
+pub mod frames;
 pub mod polarity;
 
 use crate::camera::{Intrinsics, Pose};

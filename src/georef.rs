@@ -35,6 +35,10 @@ use crate::coastline::{
 
 use crate::camera::Camera;
 use crate::cloud::outliers::{find_outliers, OutlierConfig, OutlierStats};
+use crate::consistency::frames::{
+    disagreeing_frames, frame_disagreement, island_majority, FrameAgreement, FrameAgreementConfig,
+    KeptMasks,
+};
 use crate::crs::Crs;
 use crate::geodesy::{enu_polygon_to_lonlat, LocalFrame};
 use crate::measure::Measurement;
@@ -83,6 +87,8 @@ pub struct GeorefConfig {
     pub sea_level: SeaLevelConfig,
     /// Which traced parts are the island at the orbit's centre, which its neighbours.
     pub parts: PartsConfig,
+    /// Which frames' masks disagree with the others, to be left out of the shore's vote.
+    pub frames: FrameAgreementConfig,
 }
 
 impl Default for GeorefConfig {
@@ -100,6 +106,7 @@ impl Default for GeorefConfig {
             sea: SeaSurfaceConfig::default(),
             sea_level: SeaLevelConfig::default(),
             parts: PartsConfig::default(),
+            frames: FrameAgreementConfig::default(),
         }
     }
 }
@@ -169,6 +176,8 @@ pub struct Products {
     pub orbit_centre_enu_m: Option<[f64; 2]>,
     /// Other islands and the mainland's edge that the masks also call island, set apart.
     pub neighbours: Vec<Neighbour>,
+    /// Frames whose masks disagree with the others, left out of the shore's vote.
+    pub frames_left_out: Vec<FrameAgreement>,
     /// Rasters (heights above `sea_level`, footprint, orthophoto) and the island points with
     /// heights above it; its `crs` is the CRS of every projected value here.
     pub rasters: Rasters,
@@ -333,6 +342,56 @@ pub fn georeference_with_views(
         );
         field
     };
+    // Frames whose masks disagree with the others vote on no probe.
+    let mut frames_left_out = Vec::new();
+    let (kept_cameras, kept_masks);
+    let kept_views;
+    let views = match (views, &cfg.shore) {
+        (Some(v), Some(_)) => {
+            let sample: Vec<nalgebra::Vector3<f64>> = island_majority(&m.counts, &cfg.frames)
+                .into_iter()
+                .map(|i| {
+                    let p = m.aligned_cloud.positions[i];
+                    nalgebra::Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))
+                })
+                .collect();
+            let agreement = frame_disagreement(&sample, v.cameras, v.masks)
+                .map_err(|(frame, source)| ShoreError::Mask { frame, source })?;
+            frames_left_out = disagreeing_frames(&agreement, &cfg.frames);
+            if frames_left_out.is_empty() {
+                Some(v)
+            } else {
+                log::warn!(
+                    "{} frame(s) whose masks disagree with the others left out of the shore's \
+                     vote: {}",
+                    frames_left_out.len(),
+                    frames_left_out
+                        .iter()
+                        .map(|f| format!(
+                            "{} ({:.0} % of its island points sea)",
+                            f.frame,
+                            100.0 * f.contradiction_share
+                        ))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+                let out: Vec<usize> = frames_left_out.iter().map(|f| f.frame).collect();
+                let kept: Vec<usize> = (0..v.cameras.len()).filter(|k| !out.contains(k)).collect();
+                kept_cameras = kept.iter().map(|&k| v.cameras[k]).collect::<Vec<_>>();
+                kept_masks = KeptMasks {
+                    inner: v.masks,
+                    kept,
+                };
+                kept_views = ShoreViews {
+                    cameras: &kept_cameras,
+                    masks: &kept_masks,
+                };
+                Some(&kept_views)
+            }
+        }
+        (v, _) => v,
+    };
+    clock.lap("frame agreement");
     let mut shore = None;
     let coastline_cfg = match (views, &cfg.shore) {
         (Some(views), Some(sc)) => {
@@ -457,6 +516,7 @@ pub fn georeference_with_views(
         sea_level,
         orbit_centre_enu_m: centre,
         neighbours,
+        frames_left_out,
         rasters,
         island_colors: island.colors,
         rings,

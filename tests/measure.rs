@@ -355,3 +355,44 @@ fn masks_as_segmenters_write_them_measure_the_same_island() {
         );
     }
 }
+
+/// Frames whose masks belong to another take (shifted a quarter of the frame, or blank) are
+/// named in report.json and left out of the shore's vote; the headline stays.
+#[test]
+fn frames_whose_masks_disagree_are_left_out() {
+    let h = Harness::new();
+    let base = noisy_scene();
+    let reference = area(&run_scene(&h, base, &[]));
+    let scene = h.path("scene-bad-frames");
+    copy_scene(base, &scene);
+    let paths = atoll::io::masks::list_masks(&scene.join("masks")).unwrap();
+    for (k, path) in paths.iter().enumerate() {
+        if ![7, 19, 33].contains(&k) {
+            continue;
+        }
+        let m = atoll::io::masks::read_mask_file(path).unwrap();
+        let (w, hh) = (m.width() as usize, m.height() as usize);
+        let bits: Vec<bool> = if k == 33 {
+            vec![false; w * hh]
+        } else {
+            (0..w * hh)
+                .map(|i| m.bits()[(i / w) * w + (i % w + w - w / 4) % w])
+                .collect()
+        };
+        let bad = atoll::mask::Mask::new(m.width(), m.height(), bits).unwrap();
+        atoll::io::masks::write_mask(std::fs::File::create(path).unwrap(), &bad).unwrap();
+    }
+    let r = run_scene(&h, &scene, &[]);
+    let out: Vec<u64> = r["masks_left_out"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["frame"].as_u64().unwrap())
+        .collect();
+    assert_eq!(out, [7, 19, 33], "{}", r["masks_left_out"]);
+    let got = area(&r);
+    assert!(
+        (got / reference - 1.0).abs() < 0.005,
+        "{got:.0} against {reference:.0} m²"
+    );
+}

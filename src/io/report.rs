@@ -371,6 +371,10 @@ pub struct Report {
     /// Other islands and the mainland's edge the masks also call island, left out of `area_m2`
     /// and every coastline product (empty when none, or when kept on request).
     pub neighbours: Vec<crate::georef::Neighbour>,
+    /// Frames whose masks disagree with the other frames' through the cloud (a failed
+    /// segmentation, a frame of another take), left out of the shore's vote: each with the share
+    /// of the island points it sees that its mask calls sea.
+    pub masks_left_out: Vec<crate::consistency::frames::FrameAgreement>,
     /// The coastline, when products were made.
     pub coastline: Option<CoastlineReport>,
     /// Geodesic area and perimeter of the WGS 84 coastline, when products were made.
@@ -531,6 +535,7 @@ impl Report {
             sea_level: outline.map(|p| p.sea_level.clone()),
             orbit_centre_enu_m: outline.and_then(|p| p.orbit_centre_enu_m),
             neighbours: outline.map_or_else(Vec::new, |p| p.neighbours.clone()),
+            masks_left_out: outline.map_or_else(Vec::new, |p| p.frames_left_out.clone()),
             coastline: outline
                 .map(|p| CoastlineReport::new(&p.coastline, &p.rings, p.shore.as_ref())),
             geodesic: outline.map(|p| GeodesicReport {
