@@ -63,6 +63,10 @@ pub struct DriftReport {
     pub applied: bool,
     /// Frames either side in each local fit.
     pub window_frames: usize,
+    /// Frames whose reconstructed pose is a gross outlier (over ten times the median distance
+    /// from its GES camera under the global Sim(3): an inverted pose, a frame of another
+    /// reconstruction): in no local fit, and no point is corrected through them.
+    pub frames_left_out: Vec<usize>,
     /// Per frame: distance of the aligned reconstruction centre from the GES centre under the
     /// global Sim(3), metres.
     pub residual_before_m: Vec<f64>,
@@ -105,7 +109,21 @@ pub fn local_similarities(
     look_distance_m: f64,
     window_frames: usize,
 ) -> Result<Vec<Sim3>, AlignError> {
+    local_similarities_without(aligned, tracked, look_distance_m, window_frames, &[])
+}
+
+/// [`local_similarities`] with the frames flagged in `left_out` (an outlying pose: one inverted,
+/// one of another reconstruction) in no frame's window; a window left with fewer than two
+/// frames keeps them all.
+pub fn local_similarities_without(
+    aligned: &[Pose],
+    tracked: &[Pose],
+    look_distance_m: f64,
+    window_frames: usize,
+    left_out: &[bool],
+) -> Result<Vec<Sim3>, AlignError> {
     let n = aligned.len().min(tracked.len());
+    let out = |j: usize| left_out.get(j).copied().unwrap_or(false);
     let w = window_frames.max(1);
     let fit = AlignConfig {
         robust: false,
@@ -117,7 +135,8 @@ pub fn local_similarities(
             let span = (2 * w + 1).min(n);
             let lo = i.saturating_sub(w).min(n - span);
             let (mut src, mut dst) = (Vec::with_capacity(2 * span), Vec::with_capacity(2 * span));
-            for j in lo..lo + span {
+            let kept = (lo..lo + span).filter(|&j| !out(j)).count();
+            for j in (lo..lo + span).filter(|&j| kept < 2 || !out(j)) {
                 src.extend(correspondences(&aligned[j]));
                 dst.extend(correspondences(&tracked[j]));
             }

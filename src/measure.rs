@@ -21,7 +21,9 @@ use crate::consistency::polarity::{check_polarity, mask_shape};
 use crate::consistency::{
     check_alignment, check_fov, Consistency, ConsistencyConfig, ConsistencyError,
 };
-use crate::drift::{correct_points, local_similarities, residuals, DriftConfig, DriftReport};
+use crate::drift::{
+    correct_points, local_similarities_without, residuals, DriftConfig, DriftReport,
+};
 use crate::geodesy::{Geodetic, LocalFrame};
 use crate::interval::{combine, scale_jackknife, AreaInterval, IntervalConfig, IntervalParts};
 use crate::mask::Mask;
@@ -630,6 +632,28 @@ fn correct_drift(
     cfg: &DriftConfig,
 ) -> Result<DriftReport, AlignError> {
     let tracked: Vec<Pose> = real.iter().map(|c| c.pose).collect();
+    // Outlying poses (an inverted one, one of another reconstruction) are in no local fit and
+    // correct no point: through them a point would move by hundreds of metres.
+    let before: Vec<f64> = aligned
+        .iter()
+        .zip(&tracked)
+        .map(|(a, t)| (a.centre - t.centre).norm())
+        .collect();
+    let median_before = {
+        let mut b: Vec<f64> = before.iter().copied().filter(|d| d.is_finite()).collect();
+        b.sort_by(f64::total_cmp);
+        b.get(b.len() / 2).copied().unwrap_or(0.0)
+    };
+    let left_out: Vec<bool> = (0..aligned.len())
+        .map(|i| !(before[i] <= 10.0 * median_before + 1e-6))
+        .collect();
+    let frames_left_out: Vec<usize> = (0..left_out.len()).filter(|&i| left_out[i]).collect();
+    if !frames_left_out.is_empty() {
+        log::warn!(
+            "drift correction: frame(s) {frames_left_out:?} left out (their reconstructed poses \
+             are outliers)"
+        );
+    }
     // The viewing distance: cameras to the cloud's centre (a sample of it is enough).
     let step = (positions.len() / 10_000).max(1);
     let (sum, k) = positions
@@ -647,24 +671,26 @@ fn correct_drift(
         .map(|p| (p.centre - centre).norm())
         .sum::<f64>()
         / tracked.len().max(1) as f64;
-    let sims = local_similarities(aligned, &tracked, look_m, cfg.window_frames)?;
+    let sims = local_similarities_without(aligned, &tracked, look_m, cfg.window_frames, &left_out)?;
     let r = residuals(aligned, &tracked, &sims);
     let (points_moved, mean_shift_m, max_shift_m) = if cfg.enabled {
-        let cameras: Vec<Camera> = aligned
+        let kept: Vec<usize> = (0..aligned.len()).filter(|&i| !left_out[i]).collect();
+        let cameras: Vec<Camera> = kept
             .iter()
-            .zip(real)
-            .map(|(p, c)| Camera {
-                intrinsics: c.intrinsics,
-                pose: *p,
+            .map(|&i| Camera {
+                intrinsics: real[i].intrinsics,
+                pose: aligned[i],
             })
             .collect();
-        correct_points(positions, &cameras, &sims, cfg.max_frames_per_point)
+        let kept_sims: Vec<_> = kept.iter().map(|&i| sims[i]).collect();
+        correct_points(positions, &cameras, &kept_sims, cfg.max_frames_per_point)
     } else {
         (0, 0.0, 0.0)
     };
     Ok(DriftReport {
         applied: cfg.enabled,
         window_frames: cfg.window_frames,
+        frames_left_out,
         residual_before_m: r.before_m,
         residual_after_m: r.after_m,
         rotation_before_deg: r.rotation_before_deg,

@@ -396,3 +396,44 @@ fn frames_whose_masks_disagree_are_left_out() {
         "{got:.0} against {reference:.0} m²"
     );
 }
+
+/// One camera pose of camera_poses.txt inverted (world-to-camera in a camera-to-world file):
+/// the drift correction leaves that frame out instead of moving points by hundreds of metres
+/// through it (before: +0.4 % on the sample, +20 % on another scene).
+#[test]
+fn an_inverted_pose_is_left_out_of_the_drift_correction() {
+    let h = Harness::new();
+    let base = noisy_scene();
+    let reference = area(&run_scene(&h, base, &[]));
+    let scene = h.path("scene-inverted-pose");
+    copy_scene(base, &scene);
+    let poses = scene.join("reconstruction/camera_poses.txt");
+    let text = std::fs::read_to_string(&poses).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let k = 20;
+    let v: Vec<f64> = lines[k]
+        .split_whitespace()
+        .map(|t| t.parse().unwrap())
+        .collect();
+    let m = nalgebra::Matrix4::from_row_slice(&v).try_inverse().unwrap();
+    lines[k] = m
+        .transpose()
+        .iter()
+        .map(|x| format!("{x:.9e}"))
+        .collect::<Vec<_>>()
+        .join(" ");
+    std::fs::write(&poses, lines.join("\n") + "\n").unwrap();
+    let r = run_scene(&h, &scene, &[]);
+    assert_eq!(
+        r["drift"]["frames_left_out"],
+        serde_json::json!([k]),
+        "{}",
+        r["drift"]
+    );
+    assert!(r["drift"]["max_shift_m"].as_f64().unwrap() < 50.0);
+    let got = area(&r);
+    assert!(
+        (got / reference - 1.0).abs() < 0.005,
+        "{got:.0} against {reference:.0} m²"
+    );
+}
