@@ -645,7 +645,7 @@ fn correct_drift(
         b.get(b.len() / 2).copied().unwrap_or(0.0)
     };
     let left_out: Vec<bool> = (0..aligned.len())
-        .map(|i| !(before[i] <= 10.0 * median_before + 1e-6))
+        .map(|i| before[i].is_nan() || before[i] > 10.0 * median_before + 1e-6)
         .collect();
     let frames_left_out: Vec<usize> = (0..left_out.len()).filter(|&i| left_out[i]).collect();
     if !frames_left_out.is_empty() {
