@@ -281,6 +281,23 @@ pub fn compare_enu(
     check_samples(&reference_segments, step, Outline::Reference)?;
     let (inter_m2, union_m2) = overlay_areas(&result, &reference)?;
     let mut warnings = Vec::new();
+    // A reference that is a sliver (a collinear or nearly collinear ring) or tiny beside the
+    // result is no outline of this island: its figures say nothing.
+    let sliver = |mp: &MultiPolygon<f64>, area_m2: f64| {
+        use geo::{Euclidean, Length};
+        let perimeter: f64 =
+            mp.0.iter()
+                .map(|p| p.exterior().length::<Euclidean>())
+                .sum();
+        perimeter > 0.0 && 4.0 * std::f64::consts::PI * area_m2 / (perimeter * perimeter) < 1e-3
+    };
+    if sliver(&reference, area_reference_m2) || area_reference_m2 < 1e-3 * area_result_m2 {
+        warnings.push(format!(
+            "the reference is a sliver or a speck ({area_reference_m2:.1} m² against \
+             {area_result_m2:.0} m² measured): it is no outline of this island, so every figure \
+             compares the island with a line (is the reference the right file and feature?)"
+        ));
+    }
     if inter_m2 <= 0.0 {
         warnings.push(
             "the two outlines do not overlap at all: every figure compares two different \

@@ -209,6 +209,19 @@ pub enum MeasureError {
     /// The masks do not agree with each other through the cloud.
     #[error(transparent)]
     PoorMasks(crate::consistency::agreement::PoorMasks),
+    /// The ENU origin given lies far from the cameras.
+    #[error(
+        "the ENU origin lies {distance_km:.1} km from the cameras (their mean position is \
+         {:.5}, {:.5}); it must lie within 20 km of the scene, or be left to its default",
+        cameras[0],
+        cameras[1]
+    )]
+    OriginFar {
+        /// Horizontal distance from the cameras' mean position, kilometres.
+        distance_km: f64,
+        /// The cameras' mean latitude and longitude, degrees.
+        cameras: [f64; 2],
+    },
     /// The masks look inverted (island and sea swapped).
     #[error(transparent)]
     InvertedMasks(#[from] crate::consistency::polarity::InvertedMasks),
@@ -348,6 +361,17 @@ pub fn measure(
     }
     let origin = config.origin.unwrap_or_else(|| mean_origin(tracked));
     let frame = LocalFrame::new(origin);
+    if config.origin.is_some() {
+        // An origin far from the cameras puts the ENU frame's plane kilometres off the sea.
+        let mean = mean_origin(tracked);
+        let d = frame.geodetic_to_enu(&mean).xy().norm();
+        if !(d <= MAX_ORIGIN_DISTANCE_M) {
+            return Err(MeasureError::OriginFar {
+                distance_km: d / 1000.0,
+                cameras: [mean.latitude_deg, mean.longitude_deg],
+            });
+        }
+    }
 
     let t0 = Instant::now();
     progress(Stage::Align, 0, 1);
@@ -468,7 +492,10 @@ pub fn measure(
     let mut consistency = consistency;
     consistency.masks = Some(agreement);
     if let Err(e) = check_agreement(&agreement, &config.consistency.agreement) {
-        if config.consistency.agreement.accept_poor_masks {
+        // With a poor alignment accepted the cloud is off, and the masks cannot agree through
+        // it: that failure is the alignment's, recorded, not the masks'.
+        let alignment_accepted = !consistency.accepted_failures.is_empty();
+        if config.consistency.agreement.accept_poor_masks || alignment_accepted {
             log::warn!("accepted on request: {e}");
             consistency.accepted_failures.push(e.to_string());
         } else {
@@ -722,6 +749,10 @@ fn rule_bounds(rule: &VoteRule, margin: f64) -> [VoteRule; 2] {
         ],
     }
 }
+
+/// Farthest an ENU origin given by the caller may lie from the cameras' mean position, metres
+/// (the Earth's curvature drops the frame's plane 31 m below the sea 20 km out).
+const MAX_ORIGIN_DISTANCE_M: f64 = 20_000.0;
 
 /// Mean camera latitude and longitude at height 0: the default ENU origin.
 pub fn mean_origin(tracked: &[TrackedCamera]) -> Geodetic {

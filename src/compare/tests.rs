@@ -287,3 +287,28 @@ fn percentile_is_nearest_rank() {
     assert_eq!(percentile(v, 1.0), 20.0);
     assert!(percentile(Vec::new(), 0.5).is_nan());
 }
+
+#[test]
+fn a_sliver_reference_is_warned_about() {
+    // A 300 m reference ring 4 mm wide (1.3 m²) against a 100 m square island.
+    let origin = Geodetic {
+        latitude_deg: 40.69,
+        longitude_deg: -74.04,
+        height_m: 0.0,
+    };
+    let island = MultiPolygon(vec![polygon![(x: 0.0, y: 0.0), (x: 100.0, y: 0.0),
+        (x: 100.0, y: 100.0), (x: 0.0, y: 100.0)]]);
+    let sliver = MultiPolygon(vec![polygon![(x: -100.0, y: 50.0), (x: 200.0, y: 50.0),
+        (x: 200.0, y: 50.004), (x: -100.0, y: 50.0043)]]);
+    let c = compare_enu(&island, &sliver, origin, &CompareConfig::default()).unwrap();
+    assert!(
+        c.warnings.iter().any(|w| w.contains("sliver")),
+        "{:?}",
+        c.warnings
+    );
+    // A real outline is not.
+    let near = MultiPolygon(vec![polygon![(x: 0.0, y: 0.0), (x: 101.0, y: 0.0),
+        (x: 101.0, y: 99.0), (x: 0.0, y: 99.0)]]);
+    let c = compare_enu(&island, &near, origin, &CompareConfig::default()).unwrap();
+    assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+}
