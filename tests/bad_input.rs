@@ -742,3 +742,22 @@ fn measure_with_a_missing_tracking_file_names_it() {
     let err = check_failure(&run, &out, &tracking);
     assert!(err.contains("cannot read"), "{err}");
 }
+
+#[test]
+fn an_origin_far_from_the_cameras_names_the_distance() {
+    // Before: "no island point falls inside the coastline; check both are in the same ENU frame".
+    let h = Harness::new();
+    let scene = scene_copy(&h);
+    let out = h.path("out");
+    let run = h.atoll([
+        "run".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+        "--origin".as_ref(),
+        "41.5,-73.0".as_ref(),
+    ]);
+    let err = check_failure(&run, &out, &scene);
+    assert!(err.contains("the ENU origin lies") && err.contains("km from the cameras"), "{err}");
+}
