@@ -759,5 +759,8 @@ fn an_origin_far_from_the_cameras_names_the_distance() {
         "41.5,-73.0".as_ref(),
     ]);
     let err = check_failure(&run, &out, &scene);
-    assert!(err.contains("the ENU origin lies") && err.contains("km from the cameras"), "{err}");
+    assert!(
+        err.contains("the ENU origin lies") && err.contains("km from the cameras"),
+        "{err}"
+    );
 }

@@ -263,3 +263,26 @@ fn a_killed_runs_leftovers_are_removed_by_the_next_run() {
     assert!(hidden(h.root()).is_empty(), "{:?}", hidden(h.root()));
     assert_eq!(files_below(&out), ["report.json"]);
 }
+
+#[test]
+fn an_out_that_is_a_symbolic_link_is_refused_and_left_alone() {
+    // Before: the link, dangling or to a folder, was silently replaced by a plain folder.
+    let h = Harness::new();
+    let target = h.path("real");
+    std::fs::create_dir(&target).unwrap();
+    std::fs::write(target.join("keep.txt"), b"mine").unwrap();
+    for (name, to) in [("live", target.clone()), ("dangling", h.path("nowhere"))] {
+        let link = h.path(name);
+        std::os::unix::fs::symlink(&to, &link).unwrap();
+        let run = run_into(&h, &link, &["--force"]);
+        assert_eq!(run.code(), 1, "{}", run.stderr());
+        let line = one_error_line(&run);
+        assert!(line.contains("this is a symbolic link"), "{line}");
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+    }
+    assert_eq!(std::fs::read(target.join("keep.txt")).unwrap(), b"mine");
+    assert_eq!(std::fs::read_dir(&target).unwrap().count(), 1);
+}

@@ -77,6 +77,16 @@ pub enum OutputRefusal {
     /// A file is where the output folder should be.
     #[error("this is a file, not a folder; give a folder path for the output")]
     NotAFolder,
+    /// The output path is a symbolic link: replacing it would replace the link, not the folder
+    /// it points to.
+    #[error(
+        "this is a symbolic link (to {}); give the folder itself, or a new path",
+        to.display()
+    )]
+    SymbolicLink {
+        /// Where the link points.
+        to: PathBuf,
+    },
     /// The output folder is an input, inside one, or around one.
     #[error(
         "the output folder is, lies inside or contains the input {}; write the output \
@@ -102,7 +112,9 @@ impl OutputError {
             OutputRefusal::Busy { .. } => io::ErrorKind::ResourceBusy,
             OutputRefusal::NotAtollFolder { .. } => io::ErrorKind::AlreadyExists,
             OutputRefusal::NotAFolder => io::ErrorKind::NotADirectory,
-            OutputRefusal::OverlapsInput { .. } => io::ErrorKind::InvalidInput,
+            OutputRefusal::OverlapsInput { .. } | OutputRefusal::SymbolicLink { .. } => {
+                io::ErrorKind::InvalidInput
+            }
         };
         OutputError::new(path, io::Error::new(kind, refusal))
     }
@@ -417,6 +429,13 @@ impl StagedFolder {
         check: Option<ReplacePolicy>,
     ) -> Result<StagedFolder, OutputError> {
         let err = |e| OutputError::new(target, e);
+        if fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_symlink()) {
+            let to = fs::read_link(target).unwrap_or_default();
+            return Err(OutputError::refused(
+                target,
+                OutputRefusal::SymbolicLink { to },
+            ));
+        }
         let lock = OutputLock::acquire(target)?;
         if let Some(policy) = check {
             check_replaceable(target, policy)?;
