@@ -365,7 +365,7 @@ pub fn measure(
         // An origin far from the cameras puts the ENU frame's plane kilometres off the sea.
         let mean = mean_origin(tracked);
         let d = frame.geodetic_to_enu(&mean).xy().norm();
-        if !(d <= MAX_ORIGIN_DISTANCE_M) {
+        if d.is_nan() || d > MAX_ORIGIN_DISTANCE_M {
             return Err(MeasureError::OriginFar {
                 distance_km: d / 1000.0,
                 cameras: [mean.latitude_deg, mean.longitude_deg],
