@@ -183,14 +183,33 @@ pub fn orbit_centre(cameras: &[Camera], sea_z_m: f64) -> Option<[f64; 2]> {
     if xs.is_empty() {
         return None;
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        }
-    };
     Some([median(&mut xs), median(&mut ys)])
+}
+
+/// Median distance of `cameras` from the point `(x, y, 0)` (ENU metres); `None` without cameras.
+///
+/// ```
+/// use atoll::camera::{median_distance_m, Camera, Intrinsics, Pose};
+/// let cam = |x: f64| Camera { intrinsics: Intrinsics::from_vertical_fov(40.0, 64, 36),
+///     pose: Pose { rotation: nalgebra::Matrix3::identity(), centre: nalgebra::Vector3::new(x, 0.0, 0.0) } };
+/// assert_eq!(median_distance_m(&[cam(3.0), cam(5.0), cam(9.0)], [0.0, 0.0]), Some(5.0));
+/// ```
+pub fn median_distance_m(cameras: &[Camera], centre: [f64; 2]) -> Option<f64> {
+    let mut d: Vec<f64> = cameras
+        .iter()
+        .map(|c| (c.pose.centre - Vector3::new(centre[0], centre[1], 0.0)).norm())
+        .filter(|d| d.is_finite())
+        .collect();
+    (!d.is_empty()).then(|| median(&mut d))
+}
+
+/// The median of `v` (sorted in place; the mean of the middle two for an even count).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }

@@ -33,7 +33,6 @@ use crate::coastline::{
     divider_length, trace, Coastline, CoastlineConfig, CoastlineError, RingVerdict,
 };
 
-use crate::camera::Camera;
 use crate::cloud::outliers::{find_outliers, OutlierConfig, OutlierStats};
 use crate::consistency::frames::{
     disagreeing_frames, frame_disagreement, island_majority, FrameAgreement, FrameAgreementConfig,
@@ -282,7 +281,11 @@ pub fn georeference_with_views(
         &VerticalError {
             scale_rel_sd: m.interval.scale_rel_sd,
             rmse_m: m.alignment.rmse_m,
-            camera_distance_m: camera_distance_m(&m.cameras, centre),
+            camera_distance_m: crate::camera::median_distance_m(
+                &m.cameras,
+                centre.unwrap_or([0.0, 0.0]),
+            )
+            .unwrap_or(0.0),
         },
         &cfg.sea_level,
     );
@@ -330,11 +333,7 @@ pub fn georeference_with_views(
                 })
                 .collect(),
         );
-        let mut k = 0;
-        coastline.islands.retain(|_| {
-            k += 1;
-            keep.contains(&(k - 1))
-        });
+        keep_parts(&mut coastline, &keep);
         log::info!(
             "{} part(s) of the masks' land set apart as neighbours ({:.0} m² in all)",
             neighbours.len(),
@@ -421,11 +420,7 @@ pub fn georeference_with_views(
                 &cfg.parts,
             );
             if !more.is_empty() {
-                let mut k = 0;
-                coastline.islands.retain(|_| {
-                    k += 1;
-                    keep.contains(&(k - 1))
-                });
+                keep_parts(&mut coastline, &keep);
                 neighbours.extend(more);
             }
             clock.lap("trace refined");
@@ -527,20 +522,13 @@ pub fn georeference_with_views(
     })
 }
 
-/// Median distance of `cameras` from `centre` at sea level (ENU metres; from the origin when
-/// there is no centre).
-fn camera_distance_m(cameras: &[Camera], centre: Option<[f64; 2]>) -> f64 {
-    let [x, y] = centre.unwrap_or([0.0, 0.0]);
-    let mut d: Vec<f64> = cameras
-        .iter()
-        .map(|c| (c.pose.centre - nalgebra::Vector3::new(x, y, 0.0)).norm())
-        .filter(|d| d.is_finite())
-        .collect();
-    if d.is_empty() {
-        return 0.0;
-    }
-    let mid = d.len() / 2;
-    *d.select_nth_unstable_by(mid, f64::total_cmp).1
+/// Keeps the parts of `coastline` at the indices `keep` (in their order).
+fn keep_parts(coastline: &mut Coastline, keep: &[usize]) {
+    let mut k = 0;
+    coastline.islands.retain(|_| {
+        k += 1;
+        keep.contains(&(k - 1))
+    });
 }
 
 /// Wall time of each step of [`georeference_with_views`], logged at debug level (`-vv`).

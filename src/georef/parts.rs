@@ -10,7 +10,7 @@
 //! shore is refined, so it is in no product and no area. Pure computation.
 
 pub use crate::camera::orbit_centre;
-use crate::camera::Camera;
+use crate::camera::{median_distance_m, Camera};
 use crate::coastline::Coastline;
 use crate::geodesy::LocalFrame;
 use crate::raster::Raster;
@@ -62,28 +62,6 @@ pub struct Neighbour {
     pub border_share: f64,
     /// Traced parts it is made of (a sparse cloud breaks land into many).
     pub parts: usize,
-}
-
-/// Median distance of `cameras` from `centre` at height 0, metres (infinite without cameras).
-fn median_distance(cameras: &[Camera], centre: [f64; 2]) -> f64 {
-    let mut d: Vec<f64> = cameras
-        .iter()
-        .map(|c| (c.pose.centre - Vector3::new(centre[0], centre[1], 0.0)).norm())
-        .collect();
-    if d.is_empty() {
-        return f64::INFINITY;
-    }
-    median(&mut d)
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// The parts of `coast` split into the island's (their indices in `coast.islands`) and the
@@ -140,7 +118,7 @@ pub fn split_parts(
     // The nearest part in view, unless it lies far from the point the orbit looks at (a quarter
     // of the cameras' distance): then the island runs off the frames itself, and the part that
     // holds the point (or the nearest) is the island all the same.
-    let reach_m = 0.25 * median_distance(cameras, centre);
+    let reach_m = 0.25 * median_distance_m(cameras, centre).unwrap_or(f64::INFINITY);
     let main = nearest(true)
         .filter(|&i| gap_to_poi(i) <= reach_m)
         .or_else(|| nearest(false))
