@@ -295,14 +295,17 @@ pub fn georeference_with_views(
     let sea_z = |x: f64, y: f64| sea_level.z_at(&frame, x, y);
     clock.lap("sea surface");
     // Only the island the orbit looks at: the other parts' cells leave the field.
-    let (keep, mut neighbours) = split_parts(
-        &coastline,
-        centre.unwrap_or([0.0, 0.0]),
-        &m.cameras,
-        sea_level.height_m,
-        &frame,
-        &cfg.parts,
-    );
+    let split = |c: &Coastline| {
+        split_parts(
+            c,
+            centre.unwrap_or([0.0, 0.0]),
+            &m.cameras,
+            sea_level.height_m,
+            &frame,
+            &cfg.parts,
+        )
+    };
+    let (keep, mut neighbours) = split(&coastline);
     let mut island_flags = std::borrow::Cow::Borrowed(&m.island);
     let field = if neighbours.is_empty() {
         field
@@ -411,14 +414,7 @@ pub fn georeference_with_views(
             clock.lap("shore refinement");
             coastline = trace(&fine, &refined_cfg)?;
             // The masks may have drawn land the first trace did not hold: only the island's.
-            let (keep, more) = split_parts(
-                &coastline,
-                centre.unwrap_or([0.0, 0.0]),
-                &m.cameras,
-                sea_level.height_m,
-                &frame,
-                &cfg.parts,
-            );
+            let (keep, more) = split(&coastline);
             if !more.is_empty() {
                 keep_parts(&mut coastline, &keep);
                 neighbours.extend(more);

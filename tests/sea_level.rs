@@ -75,18 +75,7 @@ fn fiumicino_ground_points_stand_just_above_the_ges_datum() {
 }
 
 fn sea_record(h: &Harness, extra: &[&str]) -> serde_json::Value {
-    let out = h.path("out");
-    let mut args = vec![
-        "run".to_string(),
-        repo_root().join("samples/liberty").display().to_string(),
-        "--out".into(),
-        out.display().to_string(),
-        "--force".into(),
-        "-q".into(),
-    ];
-    args.extend(extra.iter().map(|s| s.to_string()));
-    h.atoll(&args).success();
-    read_json(&out.join("report.json"))
+    run_report(h, &repo_root().join("samples/liberty"), extra)
 }
 
 #[test]
