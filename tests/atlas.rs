@@ -307,6 +307,51 @@ fn shards_merged_equal_one_full_run() {
     assert!(count("full") >= 3);
     assert_eq!(count("merged"), count("full"));
 
+    // A shard whose run never finished (killed before atlas.json) is refused by name, and
+    // the merged folder is not created.
+    std::fs::create_dir_all(h.path("s3/islands/island-a")).unwrap();
+    let bad = h.atoll(["atlas", "merge", "s1", "s3", "--out", "merged-2"]);
+    assert_eq!(bad.code(), 1, "{}", bad.stderr());
+    assert!(
+        bad.stderr().contains("s3 has no atlas.json") && bad.stderr().contains("--resume"),
+        "{}",
+        bad.stderr()
+    );
+    assert!(!h.path("merged-2").exists(), "merge left a folder behind");
+
+    // Partial folders a killed run left (for an island since done, one no longer in the
+    // manifest) are removed by the next run on the folder.
+    for stale in [".atoll-partial-island-b-99999", ".atoll-partial-gone-12345"] {
+        std::fs::create_dir_all(h.path("s2/islands").join(stale).join("masks")).unwrap();
+    }
+    h.atoll([
+        "-q",
+        "atlas",
+        "atlas.csv",
+        "--out",
+        "s2",
+        "--shard",
+        "2/2",
+        "--resume",
+    ])
+    .success();
+    let leftovers: Vec<String> = std::fs::read_dir(h.path("s2/islands"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "partial folders left: {leftovers:?}");
+
+    // The manifest given where the atlas folder goes is named as such.
+    let bad = h.atoll(["atlas", "atlas.csv", "--out", "atlas.csv"]);
+    assert_eq!(bad.code(), 1, "{}", bad.stderr());
+    assert!(
+        bad.stderr().contains("is a file, not an atlas folder"),
+        "{}",
+        bad.stderr()
+    );
+
     // Bad shards and manifests are usage errors.
     let bad = h.atoll(["atlas", "atlas.csv", "--out", "x", "--shard", "3/2"]);
     assert_eq!(bad.code(), 2, "{}", bad.stderr());

@@ -660,6 +660,51 @@ fn remove_stale_siblings(target: &Path) {
     }
 }
 
+/// Removes the partial folders (`.atoll-partial-NAME-PID`) that killed writers left beside the
+/// folders of `dir`, and restores or removes their `.atoll-old-NAME-PID` sets, as the next
+/// writer of each would; a folder whose lock another process holds is left alone. Returns how
+/// many targets were cleaned. For a folder of many outputs (an atlas's `islands/`) where a
+/// killed run's target may never be written again.
+///
+/// ```
+/// use atoll::io::output::remove_stale_partials;
+/// let dir = tempfile::tempdir().unwrap();
+/// std::fs::create_dir(dir.path().join(".atoll-partial-fiji-4242")).unwrap();
+/// assert_eq!(remove_stale_partials(dir.path()), 1);
+/// assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
+/// ```
+pub fn remove_stale_partials(dir: &Path) -> usize {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut targets: Vec<String> = entries
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_str()?.to_string();
+            let rest = name
+                .strip_prefix(STAGING_PREFIX)
+                .or_else(|| name.strip_prefix(BACKUP_PREFIX))?;
+            let (target, pid) = rest.rsplit_once('-')?;
+            (!target.is_empty() && !pid.is_empty() && pid.chars().all(|c| c.is_ascii_digit()))
+                .then(|| target.to_string())
+        })
+        .collect();
+    targets.sort();
+    targets.dedup();
+    targets
+        .iter()
+        .filter(|name| {
+            let target = dir.join(name);
+            // Held by a live writer: its partial folder is its own.
+            let Ok(_lock) = OutputLock::acquire(&target) else {
+                return false;
+            };
+            remove_stale_siblings(&target);
+            true
+        })
+        .count()
+}
+
 /// With `dir`'s lock held: removes `.atoll-partial-PID` folders inside it that earlier writers
 /// adding files to it left.
 fn remove_inner_staging(dir: &Path) {

@@ -19,7 +19,7 @@ pub use record::{merge_atlases, AtlasRecord, PositionedRow};
 use crate::atlas::{
     parse_manifest, Entry, IslandRow, ManifestError, ManifestFormat, Shard, Status,
 };
-use crate::io::output::{remove_stale_locks, OutputError, OutputLock};
+use crate::io::output::{remove_stale_locks, remove_stale_partials, OutputError, OutputLock};
 use island::run_one;
 use record::write_atlas;
 use std::io::Write;
@@ -111,6 +111,25 @@ pub enum AtlasError {
         /// Why.
         #[source]
         source: OutputError,
+    },
+    /// The atlas folder named is a file (a manifest, most often, given where the folder goes).
+    #[error(
+        "{} is a file, not an atlas folder: the manifest comes first, the atlas folder after --out",
+        path.display()
+    )]
+    NotAFolder {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A shard folder has no `atlas.json`: its run has not finished.
+    #[error(
+        "{} has no atlas.json: the shard's run did not finish (run it again with --resume and its \
+         --shard K/N; what it measured is kept), or the folder is not an atlas",
+        path.display()
+    )]
+    UnfinishedShard {
+        /// The shard folder.
+        path: PathBuf,
     },
     /// A folder could not be created, listed or written into.
     #[error("cannot {what} {}", path.display())]
@@ -224,6 +243,11 @@ pub fn run_atlas(
         .iter()
         .filter(|e| config.shard.owns(e.position))
         .collect();
+    if dir.is_file() {
+        return Err(AtlasError::NotAFolder {
+            path: dir.to_path_buf(),
+        });
+    }
     let lock = lock_atlas(dir, "locking the atlas folder")?;
     let islands_dir = dir.join("islands");
     // Under the atlas lock no other atlas writes here: island locks still lying about were
@@ -231,6 +255,12 @@ pub fn run_atlas(
     let stale = remove_stale_locks(&islands_dir);
     if stale > 0 {
         log::info!("removed {stale} stale island lock files");
+    }
+    // Partial island folders of a killed run: the island may be done already, or not be in
+    // this shard, so nothing else would ever remove them.
+    let partial = remove_stale_partials(&islands_dir);
+    if partial > 0 {
+        log::info!("removed the partial folders of {partial} islands a killed run left");
     }
     let log = std::fs::OpenOptions::new()
         .create(true)

@@ -119,14 +119,30 @@ fn copy_island(from: &Path, target: &Path) -> Result<(), AtlasError> {
 /// copied in (a done island wins over a failed one of the same slug) and the atlas files are
 /// written from the joined rows, in manifest order. Returns the joined record.
 pub fn merge_atlases(shards: &[PathBuf], out: &Path) -> Result<AtlasRecord, AtlasError> {
+    // Every shard is read before the merged folder is touched: an unfinished shard leaves
+    // nothing behind.
+    if out.is_file() {
+        return Err(AtlasError::NotAFolder {
+            path: out.to_path_buf(),
+        });
+    }
+    let mut records = Vec::with_capacity(shards.len());
+    for shard in shards {
+        let path = shard.join("atlas.json");
+        if shard.is_dir() && !path.exists() {
+            return Err(AtlasError::UnfinishedShard {
+                path: shard.clone(),
+            });
+        }
+        let record: AtlasRecord = serde_json::from_value(read_json(&path)?)
+            .map_err(|source| AtlasError::NotARecord { path, source })?;
+        records.push(record);
+    }
     let lock = super::lock_atlas(out, "locking the merged atlas folder")?;
     let out_islands = out.join("islands");
     let mut merged: Vec<(PositionedRow, PathBuf)> = Vec::new();
     let mut manifests = Vec::new();
-    for shard in shards {
-        let path = shard.join("atlas.json");
-        let record: AtlasRecord = serde_json::from_value(read_json(&path)?)
-            .map_err(|source| AtlasError::NotARecord { path, source })?;
+    for (shard, record) in shards.iter().zip(records) {
         if !manifests.contains(&record.manifest) {
             manifests.push(record.manifest.clone());
         }
