@@ -20,7 +20,9 @@
 
 pub mod agreement;
 pub mod frames;
+pub mod placement;
 pub mod polarity;
+pub mod project;
 
 use crate::camera::{Intrinsics, Pose};
 use nalgebra::{Matrix3, Vector3};
@@ -49,6 +51,11 @@ pub struct ConsistencyConfig {
     pub polarity: polarity::PolarityConfig,
     /// When masks are refused as not agreeing through the cloud ([`agreement::check_agreement`]).
     pub agreement: agreement::AgreementConfig,
+    /// When the aligned cloud is refused as lying away from the view
+    /// ([`placement::check_placement`]; accepted with the alignment's failures).
+    pub placement: placement::PlacementConfig,
+    /// How the tracking is compared with the project beside it ([`project::check_project`]).
+    pub project: project::ProjectCheckConfig,
 }
 
 impl Default for ConsistencyConfig {
@@ -61,6 +68,8 @@ impl Default for ConsistencyConfig {
             accept_poor_alignment: false,
             polarity: polarity::PolarityConfig::default(),
             agreement: agreement::AgreementConfig::default(),
+            placement: placement::PlacementConfig::default(),
+            project: project::ProjectCheckConfig::default(),
         }
     }
 }
@@ -149,6 +158,10 @@ pub struct Consistency {
     pub accepted_failures: Vec<String>,
     /// How far the masks agree with each other through the cloud ([`agreement`]).
     pub masks: Option<agreement::MaskAgreement>,
+    /// Where the aligned cloud lies against the cameras ([`placement`]).
+    pub cloud: Option<placement::CloudPlacement>,
+    /// How the tracking fits the project (`.esp`) beside it, when there is one ([`project`]).
+    pub project: Option<project::ProjectMatch>,
 }
 
 /// RMS distance of points from their mean.

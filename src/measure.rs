@@ -17,6 +17,7 @@ use crate::area::{
 use crate::camera::{Camera, Intrinsics, Pose};
 use crate::cloud::PointCloud;
 use crate::consistency::agreement::{check_agreement, mask_agreement};
+use crate::consistency::placement::{check_placement, cloud_placement};
 use crate::consistency::polarity::{check_polarity, mask_shape};
 use crate::consistency::{
     check_alignment, check_fov, Consistency, ConsistencyConfig, ConsistencyError,
@@ -222,6 +223,9 @@ pub enum MeasureError {
         /// The cameras' mean latitude and longitude, degrees.
         cameras: [f64; 2],
     },
+    /// The aligned cloud lies away from where the cameras look.
+    #[error(transparent)]
+    CloudOffView(crate::consistency::placement::CloudOffView),
     /// The masks look inverted (island and sea swapped).
     #[error(transparent)]
     InvertedMasks(#[from] crate::consistency::polarity::InvertedMasks),
@@ -408,6 +412,22 @@ pub fn measure(
         &real_cameras,
         &config.drift,
     )?;
+    let mut consistency = consistency;
+    consistency.cloud = cloud_placement(
+        &aligned_cloud.positions,
+        &real_cameras,
+        config.consistency.placement.max_samples,
+    );
+    if let Some(placement) = &consistency.cloud {
+        if let Err(e) = check_placement(placement, &config.consistency.placement) {
+            if config.consistency.accept_poor_alignment {
+                log::warn!("accepted on request: {e}");
+                consistency.accepted_failures.push(e.to_string());
+            } else {
+                return Err(MeasureError::CloudOffView(e));
+            }
+        }
+    }
     let align_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
@@ -489,7 +509,6 @@ pub fn measure(
     } = main;
     let paper_counts = paper_voted.map(|p| p.counts);
     let agreement = mask_agreement(&counts, &config.consistency.agreement);
-    let mut consistency = consistency;
     consistency.masks = Some(agreement);
     if let Err(e) = check_agreement(&agreement, &config.consistency.agreement) {
         // With a poor alignment accepted the cloud is off, and the masks cannot agree through
@@ -646,6 +665,8 @@ fn cross_check(
         fov_vertical_deg: None,
         accepted_failures,
         masks: None,
+        cloud: None,
+        project: None,
     })
 }
 

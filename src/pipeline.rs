@@ -165,6 +165,17 @@ pub enum RunError {
         #[source]
         source: MeasureError,
     },
+    /// The tracking export is shifted against the project the footage was rendered from.
+    #[error("{}: checked against {}", tracking.display(), project.display())]
+    TrackingShifted {
+        /// The tracking export.
+        tracking: PathBuf,
+        /// The project (`.esp`).
+        project: PathBuf,
+        /// What the comparison found.
+        #[source]
+        source: crate::consistency::project::TrackingShifted,
+    },
     /// Georeferencing failed.
     #[error("georeferencing the island")]
     Georef(#[from] GeorefError),
@@ -202,6 +213,20 @@ pub fn measure_scene(
     let mut output =
         StagedOutput::create_with(out, config.replace).map_err(RunError::CreateOutput)?;
     let tracking = ges::read_tracking_file(&inputs.tracking)?;
+    let project = scene::match_tracking_project(
+        &inputs.tracking,
+        &tracking,
+        &config.measure.consistency.project,
+    );
+    if let Some((path, found)) = &project {
+        crate::consistency::project::check_project(found).map_err(|source| {
+            RunError::TrackingShifted {
+                tracking: inputs.tracking.clone(),
+                project: path.clone(),
+                source,
+            }
+        })?;
+    }
     let reconstruction = pilong::read_reconstruction_dir(&inputs.reconstruction)?;
     let masks_source = MaskFiles::from_dir(&inputs.masks)?.with_threshold(config.mask_threshold);
     let mask_paths = masks_source.paths().to_vec();
@@ -232,7 +257,7 @@ pub fn measure_scene(
             observer.frames_voted(done, total);
         }
     };
-    let m = measure(
+    let mut m = measure(
         &tracked,
         &reconstruction.poses,
         reconstruction.intrinsics.as_deref(),
@@ -242,6 +267,7 @@ pub fn measure_scene(
         &progress,
     )
     .map_err(|e| place_measure_error(e, inputs))?;
+    m.consistency.project = project.map(|(_, found)| found);
     log_measurement(&m);
     let inference = inference_report(&inputs.reconstruction, &inputs.masks);
     let input_info = Inputs {

@@ -204,6 +204,105 @@ fn a_cloud_that_no_camera_sees_is_named_as_such() {
     let r = run(&h, &scene, &[]);
     assert_refused(
         &r,
-        &["no point of the cloud is in view of any aligned camera"],
+        &["does not lie where the cameras look", "camera_poses.txt"],
     );
+}
+
+/// Moves the sample's cloud by `shift` (reconstruction units) and writes it back.
+fn move_cloud(scene: &Path, shift: [f32; 3]) {
+    let ply = scene.join("reconstruction/pcd/combined_pcd.ply");
+    let file = std::io::BufReader::new(std::fs::File::open(&ply).unwrap());
+    let mut cloud = atoll::io::ply::read_ply(file).unwrap();
+    for p in &mut cloud.positions {
+        for (v, d) in p.iter_mut().zip(shift) {
+            *v += d;
+        }
+    }
+    let mut out = Vec::new();
+    atoll::io::ply::write_ply(&mut out, &cloud).unwrap();
+    std::fs::write(&ply, out).unwrap();
+}
+
+#[test]
+fn a_cloud_beside_the_view_is_the_clouds_fault_not_the_masks() {
+    let h = Harness::new();
+    let scene = sample_copy(&h);
+    // Still in view of the cameras, hundreds of metres off the island: the masks cannot agree
+    // through it, but the cloud is what is wrong.
+    move_cloud(&scene, [3000.0, 0.0, 0.0]);
+    let started = std::time::Instant::now();
+    let r = run(&h, &scene, &[]);
+    assert_refused(
+        &r,
+        &[
+            "does not lie where the cameras look",
+            "m from the orbit's centre",
+        ],
+    );
+    assert!(!r.stderr().contains("masks"), "{}", r.stderr());
+    assert!(started.elapsed().as_secs() < 20, "refused in seconds");
+}
+
+/// Writes `footage/orbit.esp` for the scene: a keyframe at every tracked camera position, as
+/// atoll's own plan writes them.
+fn write_project(scene: &Path) {
+    use atoll::io::esp::{CameraTracks, EspProject, Interpolation, Keyframe, Track};
+    let tracking =
+        atoll::io::ges::read_tracking_file(&scene.join("footage/tracking.json")).unwrap();
+    let n = tracking.frames.len();
+    let track = |f: &dyn Fn(&atoll::geodesy::Geodetic) -> f64| Track {
+        value: f(&tracking.frames[0].coordinate),
+        interpolation: Interpolation::Linear,
+        keyframes: (0..n)
+            .map(|i| Keyframe {
+                time: i as f64 / (n - 1) as f64,
+                value: f(&tracking.frames[i].coordinate),
+            })
+            .collect(),
+    };
+    let project = EspProject {
+        model_version: atoll::io::esp::MODEL_VERSION,
+        name: "liberty".into(),
+        frame_rate: 30.0,
+        width: tracking.width,
+        height: tracking.height,
+        duration_frames: (n - 1) as u32,
+        camera: CameraTracks {
+            longitude_deg: track(&|g| g.longitude_deg),
+            latitude_deg: track(&|g| g.latitude_deg),
+            altitude_m: track(&|g| g.height_m),
+            poi: None,
+            pan_deg: None,
+            tilt_deg: None,
+            fov_deg: None,
+        },
+    };
+    let file = std::fs::File::create(scene.join("footage/orbit.esp")).unwrap();
+    atoll::io::esp::write_esp(file, &project).unwrap();
+}
+
+#[test]
+fn tracking_shifted_against_the_project_is_refused_and_a_fit_is_reported() {
+    let h = Harness::new();
+    let scene = sample_copy(&h);
+    write_project(&scene);
+    let r = run(&h, &scene, &[]);
+    assert_eq!(r.code(), 0, "{}", r.stderr());
+    let report = read_json(&h.path("out/report.json"));
+    let project = &report["consistency"]["project"];
+    assert_eq!(project["best_shift_frames"], 0, "{project}");
+    assert!(
+        project["median_distance_m"].as_f64().unwrap() < 0.01,
+        "{project}"
+    );
+
+    // Tracking frames rotated by 5 along the closed orbit: the Sim(3) and the masks absorb
+    // it (a rotated world), the project does not.
+    edit_tracking(&scene, |t| {
+        t["cameraFrames"].as_array_mut().unwrap().rotate_left(5);
+    });
+    let started = std::time::Instant::now();
+    let r = run(&h, &scene, &[]);
+    assert_refused(&r, &["tracking.json", "orbit.esp", "frame i+5", "shifted"]);
+    assert!(started.elapsed().as_secs() < 20, "refused in seconds");
 }

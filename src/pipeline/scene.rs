@@ -1,7 +1,9 @@
 //! A scene folder as `atoll run` and `atoll atlas` take it: `footage/` (the GES tracking export,
 //! optionally frames), `reconstruction/` and `masks/`.
 
+use crate::consistency::project::{match_project, ProjectCheckConfig, ProjectMatch};
 use crate::io::frames::FRAME_EXTENSIONS;
+use crate::io::ges::Tracking;
 use crate::io::pilong::POSES_FILE;
 use std::path::{Path, PathBuf};
 
@@ -186,6 +188,74 @@ pub fn find_tracking(footage: &Path) -> Result<PathBuf, SceneError> {
             count,
         }),
     }
+}
+
+/// The Google Earth Studio project beside a tracking export: `orbit.esp` in its folder, or the
+/// only `.esp` there; `None` when there is none or several.
+pub fn find_project(tracking: &Path) -> Option<PathBuf> {
+    let footage = tracking.parent()?;
+    let preferred = footage.join("orbit.esp");
+    if preferred.is_file() {
+        return Some(preferred);
+    }
+    let mut esps: Vec<PathBuf> = std::fs::read_dir(footage)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x.eq_ignore_ascii_case("esp")))
+        .collect();
+    if esps.len() > 1 {
+        log::warn!(
+            "{}: {} projects (.esp) and no orbit.esp; the tracking is not checked against one",
+            footage.display(),
+            esps.len()
+        );
+    }
+    (esps.len() == 1).then(|| esps.remove(0))
+}
+
+/// Compares `tracking` with the project beside its file (see [`find_project`]): `None` when
+/// there is none, or it cannot be read (a warning says so). The caller refuses a shift
+/// ([`crate::consistency::project::check_project`]); a project that fits at no shift is warned
+/// about here.
+pub fn match_tracking_project(
+    tracking_path: &Path,
+    tracking: &Tracking,
+    config: &ProjectCheckConfig,
+) -> Option<(PathBuf, ProjectMatch)> {
+    let path = find_project(tracking_path)?;
+    let project = match crate::io::esp::read_esp_file(&path) {
+        Ok(p) => p,
+        Err(e) => {
+            log::warn!("{e:#}; the tracking is not checked against the project");
+            return None;
+        }
+    };
+    let tracked: Vec<_> = tracking.frames.iter().map(|f| f.coordinate).collect();
+    let planned: Vec<_> = (0..project.rendered_frames())
+        .map(|i| project.frame(i).position)
+        .collect();
+    let found = match_project(&tracked, &planned, config)?;
+    if found.frames[0] != found.frames[1] {
+        log::warn!(
+            "{}: {} frames, the project {} renders {}; the first {} are compared",
+            tracking_path.display(),
+            found.frames[0],
+            path.display(),
+            found.frames[1],
+            found.frames_compared
+        );
+    }
+    if !found.fits() && !found.shifted() {
+        log::warn!(
+            "{}: its cameras lie a median {:.1} m from the project {}'s (tolerance {:.1} m): the \
+             project may have been edited after the render, or describes another one",
+            tracking_path.display(),
+            found.median_distance_m,
+            path.display(),
+            found.tolerance_m
+        );
+    }
+    Some((path, found))
 }
 
 #[cfg(test)]
