@@ -78,13 +78,16 @@ pub enum InputErrorKind {
     /// A mask PNG that is not valid.
     #[error("invalid mask PNG: {0}")]
     Mask(#[from] masks::MaskError),
+    /// A COCO run-length mask file is not valid.
+    #[error("invalid COCO run-length masks: {0}")]
+    CocoMask(#[from] masks::coco::CocoError),
     /// A folder was expected.
     #[error("not a folder (missing, or a file); give the path of an existing folder")]
     NotAFolder,
     /// A mask folder without masks.
     #[error(
-        "no *.png, *.jpg or *.jpeg files in this folder; give the folder holding one mask image \
-         per frame"
+        "no *.png, *.jpg, *.jpeg or COCO run-length *.json files in this folder; give the folder \
+         holding one mask per frame"
     )]
     NoMasks,
     /// Two inputs disagree in number.

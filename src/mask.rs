@@ -1,5 +1,7 @@
 //! Binary island masks, one per frame.
 
+pub mod instance;
+
 /// A binary mask: `true` where the frame shows island.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Mask {

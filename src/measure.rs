@@ -136,6 +136,16 @@ pub trait MaskSource: Sync {
     }
     /// The mask of frame `index`.
     fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>>;
+    /// The mask of frame `index` where the orbit's point of interest projects to `prompt`
+    /// (normalised image coordinates, 0..1 across and down; `None` when it does not project):
+    /// a source of instance masks picks the island there. By default [`MaskSource::mask`].
+    fn mask_at(
+        &self,
+        index: usize,
+        _prompt: Option<[f64; 2]>,
+    ) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
+        self.mask(index)
+    }
 }
 
 impl MaskSource for Vec<Mask> {
@@ -444,7 +454,14 @@ pub fn measure(
     let poi = crate::camera::orbit_centre(&real_cameras, 0.0).map(|[x, y]| Vector3::new(x, y, 0.0));
     let shapes = std::sync::Mutex::new(vec![None; tracked.len()]);
     let load = |i: usize| -> Result<(Camera, Mask), MaskLoadError> {
-        let mask = masks.mask(i).map_err(MaskLoadError)?;
+        let camera = &real_cameras[i];
+        let prompt = poi.and_then(|p| camera.project(&p, 0.0)).map(|(u, v, _)| {
+            [
+                (f64::from(u) + 0.5) / f64::from(camera.intrinsics.width.max(1)),
+                (f64::from(v) + 0.5) / f64::from(camera.intrinsics.height.max(1)),
+            ]
+        });
+        let mask = masks.mask_at(i, prompt).map_err(MaskLoadError)?;
         let (any, all) = island_extent(mask.bits());
         if any {
             frames_with_island.fetch_add(1, Ordering::Relaxed);

@@ -96,6 +96,9 @@ pub struct RunConfig {
     pub replace: ReplacePolicy,
     /// How the masks' pixel values become island (soft masks, JPEG, 0/1 and instance masks).
     pub mask_threshold: crate::io::masks::MaskThreshold,
+    /// Read image masks as instance ids: the island is the instance at the orbit's point of
+    /// interest in each frame (COCO run-length masks are always read so).
+    pub mask_instances: bool,
 }
 
 /// What a run tells its caller while it works. Every method has an empty default.
@@ -228,7 +231,11 @@ pub fn measure_scene(
         })?;
     }
     let reconstruction = pilong::read_reconstruction_dir(&inputs.reconstruction)?;
-    let masks_source = MaskFiles::from_dir(&inputs.masks)?.with_threshold(config.mask_threshold);
+    let mut masks_source =
+        MaskFiles::from_dir(&inputs.masks)?.with_threshold(config.mask_threshold);
+    if config.mask_instances {
+        masks_source = masks_source.as_instances();
+    }
     let mask_paths = masks_source.paths().to_vec();
     let read_s = start.elapsed().as_secs_f64();
     log::info!(
@@ -238,8 +245,13 @@ pub fn measure_scene(
         reconstruction.cloud.len(),
         mask_paths.len()
     );
-    if let Some(first) = mask_paths.first() {
-        check_mask_aspect(first, (tracking.width, tracking.height), &inputs.tracking)?;
+    if let (Some(first), Some(size)) = (mask_paths.first(), masks_source.first_size()) {
+        check_mask_aspect(
+            first,
+            size,
+            (tracking.width, tracking.height),
+            &inputs.tracking,
+        )?;
     }
     let tracked: Vec<TrackedCamera> = tracking
         .frames
@@ -405,8 +417,12 @@ fn place_measure_error(e: MeasureError, inputs: &ScenePaths) -> RunError {
 /// Refuses masks whose aspect ratio differs from the render's `width×height` in the tracking
 /// export (masks may be scaled, so only the ratio is compared, within rounding of the mask size
 /// to whole pixels). `first` is the first mask file; its header alone is read.
-fn check_mask_aspect(first: &Path, render: (u32, u32), tracking: &Path) -> Result<(), RunError> {
-    let (w_m, h_m) = masks::read_mask_size_file(first)?;
+fn check_mask_aspect(
+    first: &Path,
+    (w_m, h_m): (u32, u32),
+    render: (u32, u32),
+    tracking: &Path,
+) -> Result<(), RunError> {
     if u64::from(w_m) * u64::from(h_m) > masks::MAX_MASK_PIXELS {
         // Decoding it reports the size limit, naming the file.
         return Ok(());

@@ -356,6 +356,45 @@ fn masks_as_segmenters_write_them_measure_the_same_island() {
     }
 }
 
+/// Instance masks as SAM's automatic generator (COCO run-length JSON, pycocotools) and
+/// instance-segmentation tools (id PNGs) write them (`tests/instance_masks.py`): the island is
+/// the instance at the orbit's point of interest; the sea, a neighbour and a nested part are
+/// not. Each measures the island of the binary masks they came from.
+#[test]
+fn instance_masks_measure_the_instance_where_the_orbit_looks() {
+    let h = Harness::new();
+    let base = noisy_scene();
+    let reference = area(&run_scene(&h, base, &[]));
+    let script = repo_root().join("tests/instance_masks.py");
+    for kind in ["coco-frames", "coco-results", "coco-dataset", "ids"] {
+        let scene = h.path(&format!("scene-{kind}"));
+        for sub in ["footage", "reconstruction"] {
+            copy_scene(&base.join(sub), &scene.join(sub));
+        }
+        let masks = scene.join("masks");
+        let source = base.join("masks");
+        let args = [
+            script.to_str().unwrap(),
+            source.to_str().unwrap(),
+            masks.to_str().unwrap(),
+            kind,
+        ];
+        if common::external("python3", &args, "PyPI pycocotools, pillow").is_none() {
+            return;
+        }
+        let extra: &[&str] = if kind == "ids" {
+            &["--mask-instances"]
+        } else {
+            &[]
+        };
+        let got = area(&run_scene(&h, &scene, extra));
+        assert!(
+            (got / reference - 1.0).abs() < 0.005,
+            "{kind}: {got:.0} m² against {reference:.0} m² from the binary masks"
+        );
+    }
+}
+
 /// Frames whose masks belong to another take (shifted a quarter of the frame, or blank) are
 /// named in report.json and left out of the shore's vote; the headline stays.
 #[test]

@@ -102,6 +102,11 @@ pub struct MeasureOptions {
     /// fraction of the range in (0, 1] (soft masks, probabilities, JPEG).
     #[arg(long, default_value = "auto", value_name = "auto|nonzero|F")]
     pub mask_threshold: String,
+    /// The mask images hold instance ids (each non-zero value one object): the island is the
+    /// instance at the orbit's point of interest in each frame, the others are left out. COCO
+    /// run-length JSON masks (SAM's automatic generator) are always read so.
+    #[arg(long)]
+    pub mask_instances: bool,
     /// Measure even when the masks do not agree with each other through the cloud (masks of
     /// another render, shifted, out of order); the report records it under consistency.
     #[arg(long)]
@@ -261,6 +266,7 @@ impl MeasureOptions {
             georef: self.to_georef_config()?,
             replace: ReplacePolicy::default(),
             mask_threshold: self.mask_threshold()?,
+            mask_instances: self.mask_instances,
         })
     }
 

@@ -8,6 +8,7 @@
 //! progressive JPEG (through the `image` crate). Masks are written as 1-bit greyscale PNGs
 //! (0 = background, 1 = island, shown white), which every PNG reader takes.
 
+pub mod coco;
 mod levels;
 
 pub use levels::{island_flags, MaskThreshold};
@@ -91,6 +92,9 @@ pub enum MaskError {
         /// The first mask's file name.
         first: String,
     },
+    /// Instance ids cannot survive JPEG's lossy compression.
+    #[error("a JPEG cannot hold instance ids (its compression blurs them); write PNG")]
+    InstanceJpeg,
     /// The encoder failed (usually the writer's I/O error).
     #[error("cannot write PNG: {0}")]
     Encode(#[from] png::EncodingError),
@@ -363,8 +367,37 @@ pub(crate) fn natural_cmp(a: &str, b: &str) -> Ordering {
 pub struct MaskFiles {
     paths: Vec<PathBuf>,
     threshold: MaskThreshold,
+    /// How the files hold the masks.
+    layout: Layout,
     /// The first mask's size, from its header, read once (`None` when it has none).
     first_size: OnceLock<Option<(u32, u32)>>,
+}
+
+/// How a folder's files hold the frames' masks.
+#[derive(Debug, Clone)]
+enum Layout {
+    /// One image per frame, island where the threshold says.
+    Images,
+    /// One instance-id image per frame: the island is the instance at the prompt.
+    InstanceIds,
+    /// One COCO run-length JSON per frame: the island is the instance at the prompt.
+    CocoPerFrame,
+    /// One COCO JSON for every frame: each frame's RLE objects.
+    CocoAll(std::sync::Arc<Vec<Vec<serde_json::Value>>>),
+}
+
+/// What a mask folder holds, as [`MaskFiles::kind`] names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MaskKind {
+    /// One image per frame (PNG or JPEG; binary, 0/1 or soft).
+    Images,
+    /// One instance-id image per frame.
+    InstanceIds,
+    /// COCO run-length JSON, one file per frame.
+    CocoPerFrame,
+    /// COCO run-length JSON, one file for all frames.
+    CocoAll,
 }
 
 impl MaskFiles {
@@ -373,7 +406,73 @@ impl MaskFiles {
         MaskFiles {
             paths,
             threshold: MaskThreshold::default(),
+            layout: Layout::Images,
             first_size: OnceLock::new(),
+        }
+    }
+
+    /// The same image files read as instance-id images (each distinct non-zero value one
+    /// instance; the island is the instance at the orbit's point of interest). COCO files are
+    /// instance masks already.
+    pub fn as_instances(self) -> MaskFiles {
+        let layout = match self.layout {
+            Layout::Images => Layout::InstanceIds,
+            other => other,
+        };
+        MaskFiles { layout, ..self }
+    }
+
+    /// What the files hold.
+    pub fn kind(&self) -> MaskKind {
+        match self.layout {
+            Layout::Images => MaskKind::Images,
+            Layout::InstanceIds => MaskKind::InstanceIds,
+            Layout::CocoPerFrame => MaskKind::CocoPerFrame,
+            Layout::CocoAll(_) => MaskKind::CocoAll,
+        }
+    }
+
+    /// The size of the first frame's mask, pixels (from an image's header, or a COCO file's
+    /// first RLE); `None` when it cannot be read (reading the mask then names the problem).
+    pub fn first_size(&self) -> Option<(u32, u32)> {
+        match &self.layout {
+            Layout::Images | Layout::InstanceIds => {
+                self.paths.first().and_then(|p| read_mask_size_file(p).ok())
+            }
+            Layout::CocoPerFrame => {
+                let file = File::open(self.paths.first()?).ok()?;
+                let first = coco::read_coco_frame(BufReader::new(file)).ok()?;
+                first.first().map(|m| (m.width(), m.height()))
+            }
+            Layout::CocoAll(frames) => {
+                let rle = frames.iter().flatten().next()?;
+                coco::rle_mask(rle, 0).ok().map(|m| (m.width(), m.height()))
+            }
+        }
+    }
+
+    /// The instances of frame `index` (COCO or instance-id layouts).
+    fn instances(&self, index: usize) -> Result<Vec<Mask>, InputError> {
+        let path = self
+            .paths
+            .get(index.min(self.paths.len().saturating_sub(1)));
+        let path = path.map_or_else(PathBuf::new, PathBuf::clone);
+        let err = |e: coco::CocoError| InputError::new(&path, e);
+        match &self.layout {
+            Layout::CocoAll(frames) => {
+                let rles = frames.get(index).map_or(&[][..], Vec::as_slice);
+                coco::decode_frame(rles).map_err(|e| {
+                    InputError::new(&path, coco::CocoError::Shape(format!("frame {index}: {e}")))
+                })
+            }
+            Layout::CocoPerFrame => {
+                let file = File::open(&path).map_err(|e| InputError::new(&path, e))?;
+                coco::read_coco_frame(BufReader::new(file)).map_err(err)
+            }
+            _ => {
+                let (w, h, ids) = read_levels_file(&path)?;
+                Ok(crate::mask::instance::split_ids(&ids, w, h))
+            }
         }
     }
 
@@ -411,9 +510,34 @@ impl MaskFiles {
         }
     }
 
-    /// The mask PNGs of a folder in natural name order ([`list_masks`]).
+    /// The masks of a folder: its images in natural name order ([`list_masks`]); in a folder
+    /// with no image, its COCO run-length JSON files (one for all frames, or one per frame).
     pub fn from_dir(dir: &Path) -> Result<MaskFiles, InputError> {
-        Ok(MaskFiles::new(list_masks(dir)?))
+        let images = match list_masks(dir) {
+            Ok(paths) => return Ok(MaskFiles::new(paths)),
+            Err(e) if matches!(e.kind, InputErrorKind::NoMasks) => e,
+            Err(e) => return Err(e),
+        };
+        let jsons = list_files(dir, &["json"])?;
+        let jsons: Vec<PathBuf> = jsons
+            .into_iter()
+            .filter(|p| p.file_name().is_some_and(|n| n != "inference.json"))
+            .collect();
+        if jsons.is_empty() {
+            return Err(images);
+        }
+        let mut files = MaskFiles::new(jsons);
+        if let [only] = files.paths.as_slice() {
+            let file = File::open(only).map_err(|e| InputError::new(only, e))?;
+            let frames = coco::read_coco_frames(BufReader::new(file))
+                .map_err(|e| InputError::new(only, e))?;
+            if let Some(frames) = frames {
+                files.layout = Layout::CocoAll(std::sync::Arc::new(frames));
+                return Ok(files);
+            }
+        }
+        files.layout = Layout::CocoPerFrame;
+        Ok(files)
     }
 
     /// The files, in frame order.
@@ -424,16 +548,75 @@ impl MaskFiles {
 
 impl crate::measure::MaskSource for MaskFiles {
     fn len(&self) -> usize {
-        self.paths.len()
+        match &self.layout {
+            Layout::CocoAll(frames) => frames.len(),
+            _ => self.paths.len(),
+        }
     }
 
     fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
-        let path = self
-            .paths
-            .get(index)
-            .ok_or_else(|| format!("no mask for frame {index}"))?;
-        Ok(self.read_checked(path)?)
+        self.mask_at(index, None)
     }
+
+    fn mask_at(
+        &self,
+        index: usize,
+        prompt: Option<[f64; 2]>,
+    ) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
+        if index >= self.len() {
+            return Err(format!("no mask for frame {index}").into());
+        }
+        if let Layout::Images = self.layout {
+            return Ok(self.read_checked(&self.paths[index])?);
+        }
+        let instances = self.instances(index)?;
+        let size = self.first_size();
+        match crate::mask::instance::island_instance(&instances, prompt) {
+            Some(i) => Ok(instances
+                .into_iter()
+                .nth(i)
+                .unwrap_or_else(|| Mask::empty(0, 0))),
+            // No instance where the orbit looks: a frame where the segmenter found no island.
+            None => {
+                let (w, h) = instances
+                    .first()
+                    .map(|m| (m.width(), m.height()))
+                    .or(size)
+                    .unwrap_or((1, 1));
+                Ok(Mask::empty(w, h))
+            }
+        }
+    }
+}
+
+/// The levels of every pixel of an image mask (16-bit scale; instance ids keep their distinct
+/// values), with its width and height.
+fn read_levels_file(path: &Path) -> Result<(u32, u32, Vec<u16>), InputError> {
+    let err = |e: MaskError| InputError::new(path, e);
+    let file = File::open(path).map_err(|e| InputError::new(path, e))?;
+    let mut r = BufReader::with_capacity(1 << 16, file);
+    if levels::is_jpeg(&mut r).map_err(|e| err(e.into()))? {
+        return Err(err(MaskError::InstanceJpeg));
+    }
+    let mut decoder = png::Decoder::new(r);
+    decoder.set_transformations(Transformations::EXPAND);
+    decoder.set_ignore_text_chunk(true);
+    let (width, height) = {
+        let info = decoder.read_header_info().map_err(|e| err(e.into()))?;
+        (info.width, info.height)
+    };
+    if u64::from(width) * u64::from(height) > MAX_MASK_PIXELS {
+        return Err(err(MaskError::TooLarge { width, height }));
+    }
+    let mut reader = decoder.read_info().map_err(|e| err(e.into()))?;
+    let mut ids =
+        Vec::with_capacity((width as usize * height as usize).min(INITIAL_RESERVE_PIXELS));
+    push_expanded_rows(&mut reader, width, height, &mut ids).map_err(err)?;
+    if ids.len() != width as usize * height as usize {
+        let rows = ids.len() / (width as usize).max(1);
+        return Err(err(MaskError::Truncated { rows, height }));
+    }
+    Ok((width, height, ids))
 }
 
 /// The `*.png`, `*.jpg` and `*.jpeg` files (extension in any case) of `dir`, in natural name
@@ -451,24 +634,28 @@ impl crate::measure::MaskSource for MaskFiles {
 /// assert_eq!(names, ["f2.PNG", "f10.png"]);
 /// ```
 pub fn list_masks(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
+    let found = list_files(dir, &["png", "jpg", "jpeg"])?;
+    if found.is_empty() {
+        return Err(InputError::new(dir, InputErrorKind::NoMasks));
+    }
+    Ok(found)
+}
+
+/// The files of `dir` with one of `extensions` (any case), in natural name order.
+fn list_files(dir: &Path, extensions: &[&str]) -> Result<Vec<PathBuf>, InputError> {
     if !dir.is_dir() {
         return Err(InputError::new(dir, InputErrorKind::NotAFolder));
     }
     let mut found = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(|e| InputError::new(dir, e))? {
         let path = entry.map_err(|e| InputError::new(dir, e))?.path();
-        let is_png = path.extension().is_some_and(|e| {
-            ["png", "jpg", "jpeg"]
-                .iter()
-                .any(|k| e.eq_ignore_ascii_case(k))
-        });
-        if is_png && path.is_file() {
+        let wanted = path
+            .extension()
+            .is_some_and(|e| extensions.iter().any(|k| e.eq_ignore_ascii_case(k)));
+        if wanted && path.is_file() {
             let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
             found.push((name.unwrap_or_default(), path));
         }
-    }
-    if found.is_empty() {
-        return Err(InputError::new(dir, InputErrorKind::NoMasks));
     }
     found.sort_by(|a, b| natural_cmp(&a.0, &b.0));
     Ok(found.into_iter().map(|(_, p)| p).collect())

@@ -76,12 +76,13 @@ impl SceneInput {
         }
     }
 
-    /// Whether the scene holds it: a Pi-Long pose file, or at least one PNG mask.
+    /// Whether the scene holds it: a Pi-Long pose file, or at least one mask file (image or
+    /// COCO JSON).
     pub fn present(self, scene: &Path) -> bool {
         let dir = scene.join(self.folder());
         match self {
             SceneInput::Reconstruction => dir.join(POSES_FILE).is_file(),
-            SceneInput::Masks => has_files(&dir, &["png"]),
+            SceneInput::Masks => has_files(&dir, &["png", "jpg", "jpeg", "json"]),
         }
     }
 }
