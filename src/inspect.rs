@@ -219,6 +219,15 @@ pub struct MasksSummary {
     pub count: usize,
     /// Each distinct size, pixels, with how many masks have it (first the first mask's).
     pub sizes: Vec<((u32, u32), usize)>,
+    /// What the files hold (images, instance ids, COCO run-length JSON).
+    pub kind: Option<crate::io::masks::MaskKind>,
+    /// Frames whose mask marks no island pixel (0-based).
+    pub blank_frames: Vec<usize>,
+    /// Frames whose mask marks every pixel island.
+    pub full_frames: Vec<usize>,
+    /// The polarity gate's verdict: `None` when the masks look right (island where the orbit
+    /// looks, sea along the border), else the refusal `atoll run` would give.
+    pub polarity: Option<String>,
 }
 
 /// One agreement check of a scene.
@@ -243,6 +252,8 @@ pub struct SceneParts<'a> {
     pub intrinsics: Option<&'a [[f64; 4]]>,
     /// The masks.
     pub masks: &'a MasksSummary,
+    /// How the tracking fits the project (`.esp`) beside it, when there is one.
+    pub project: Option<&'a crate::consistency::project::ProjectMatch>,
 }
 
 /// Whether a scene's parts agree: frame counts, mask sizes against the render, and the field of
@@ -253,9 +264,11 @@ pub struct SceneParts<'a> {
 /// use atoll::consistency::ConsistencyConfig;
 /// use atoll::inspect::{scene_checks, MasksSummary, SceneParts};
 /// let tracking = vec![Intrinsics::from_vertical_fov(40.0, 1920, 1080); 3];
-/// let masks = MasksSummary { count: 2, sizes: vec![((960, 540), 2)] };
+/// let masks = MasksSummary { count: 2, sizes: vec![((960, 540), 2)], kind: None,
+///     blank_frames: vec![], full_frames: vec![], polarity: None };
 /// let k = vec![[384.6, 384.6, 252.0, 140.0]; 3]; // pixels at 504×280
-/// let parts = SceneParts { tracking: &tracking, poses: 3, intrinsics: Some(&k), masks: &masks };
+/// let parts = SceneParts { tracking: &tracking, poses: 3, intrinsics: Some(&k), masks: &masks,
+///     project: None };
 /// let checks = scene_checks(&parts, &ConsistencyConfig::default());
 /// let failed: Vec<_> = checks.iter().filter(|c| !c.ok).map(|c| c.name).collect();
 /// assert_eq!(failed, ["frame counts"]);
@@ -311,6 +324,46 @@ pub fn scene_checks(parts: &SceneParts<'_>, config: &ConsistencyConfig) -> Vec<C
             ),
         });
     }
+    if let Some(p) = parts.project {
+        checks.push(Check {
+            name: "tracking against project",
+            ok: p.fits(),
+            detail: if p.fits() {
+                format!(
+                    "frame for frame {:.2} m apart over {} frames (tolerance {:.2} m)",
+                    p.median_distance_m, p.frames_compared, p.tolerance_m
+                )
+            } else if p.shifted() {
+                format!(
+                    "tracking frame i is the project's frame i{:+} ({:.2} m apart there, {:.1} m \
+                     frame for frame): the tracking is shifted; export it again from the first \
+                     frame",
+                    p.best_shift_frames, p.best_shift_distance_m, p.median_distance_m
+                )
+            } else {
+                format!(
+                    "the cameras lie a median {:.1} m from the project's (tolerance {:.1} m): \
+                     the project was edited after the render, or is another one",
+                    p.median_distance_m, p.tolerance_m
+                )
+            },
+        });
+    }
+    if !parts.masks.blank_frames.is_empty() || parts.masks.polarity.is_some() {
+        let m = parts.masks;
+        checks.push(Check {
+            name: "mask content",
+            ok: m.polarity.is_none() && m.blank_frames.len() < m.count.max(1),
+            detail: m.polarity.clone().unwrap_or_else(|| {
+                format!(
+                    "{} of {} masks mark no island (frames {}); they are left out of the vote",
+                    m.blank_frames.len(),
+                    m.count,
+                    list_frames(&m.blank_frames)
+                )
+            }),
+        });
+    }
     if let Some(k) = parts.intrinsics {
         let mut failure = None;
         let mut largest = 0.0f64;
@@ -332,6 +385,15 @@ pub fn scene_checks(parts: &SceneParts<'_>, config: &ConsistencyConfig) -> Vec<C
         });
     }
     checks
+}
+
+/// Up to eight frame numbers, then how many more.
+fn list_frames(frames: &[usize]) -> String {
+    let shown: Vec<String> = frames.iter().take(8).map(usize::to_string).collect();
+    match frames.len() {
+        n if n > 8 => format!("{}, and {} more", shown.join(", "), n - 8),
+        _ => shown.join(", "),
+    }
 }
 
 /// What was inspected.

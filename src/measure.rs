@@ -126,39 +126,6 @@ pub struct TrackedCamera {
     pub intrinsics: Intrinsics,
 }
 
-/// Masks by frame index, loaded on demand so that only one sits in memory.
-pub trait MaskSource: Sync {
-    /// Number of masks.
-    fn len(&self) -> usize;
-    /// True when there are no masks.
-    fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    /// The mask of frame `index`.
-    fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>>;
-    /// The mask of frame `index` where the orbit's point of interest projects to `prompt`
-    /// (normalised image coordinates, 0..1 across and down; `None` when it does not project):
-    /// a source of instance masks picks the island there. By default [`MaskSource::mask`].
-    fn mask_at(
-        &self,
-        index: usize,
-        _prompt: Option<[f64; 2]>,
-    ) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
-        self.mask(index)
-    }
-}
-
-impl MaskSource for Vec<Mask> {
-    fn len(&self) -> usize {
-        <[Mask]>::len(self)
-    }
-    fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
-        self.get(index)
-            .cloned()
-            .ok_or_else(|| format!("no mask for frame {index}").into())
-    }
-}
-
 /// A mask that could not be had from the [`MaskSource`].
 #[derive(Debug)]
 struct MaskLoadError(Box<dyn std::error::Error + Send + Sync>);
@@ -262,22 +229,19 @@ pub enum MeasureError {
     },
 }
 
-/// Whether `bits` has a set flag, and whether all its flags are set (false when empty). Scans
-/// in blocks so the reductions vectorise, and stops once both a set and a clear flag were seen
-/// (for a real mask, within its first rows of sea and first island pixel).
-fn island_extent(bits: &[bool]) -> (bool, bool) {
-    let (mut any, mut all) = (false, !bits.is_empty());
-    for block in bits.chunks(4096) {
-        let (a, l) = block
-            .iter()
-            .fold((false, true), |(a, l), &b| (a | b, l & b));
-        any |= a;
-        all &= l;
-        if any && !all {
-            break;
-        }
-    }
-    (any, all)
+/// The tracked cameras in the ENU `frame` (metres, OpenCV axes), intrinsics at the render
+/// size.
+pub fn enu_cameras(tracked: &[TrackedCamera], frame: &LocalFrame) -> Vec<Camera> {
+    tracked
+        .iter()
+        .map(|t| Camera {
+            intrinsics: t.intrinsics,
+            pose: Pose {
+                rotation: frame.ecef_to_enu_rotation() * t.rotation_ecef,
+                centre: frame.geodetic_to_enu(&t.position),
+            },
+        })
+        .collect()
 }
 
 /// Wall-clock seconds per stage.
@@ -389,16 +353,7 @@ pub fn measure(
 
     let t0 = Instant::now();
     progress(Stage::Align, 0, 1);
-    let real_cameras: Vec<Camera> = tracked
-        .iter()
-        .map(|t| Camera {
-            intrinsics: t.intrinsics,
-            pose: Pose {
-                rotation: frame.ecef_to_enu_rotation() * t.rotation_ecef,
-                centre: frame.geodetic_to_enu(&t.position),
-            },
-        })
-        .collect();
+    let real_cameras = enu_cameras(tracked, &frame);
     let src: Vec<Vector3<f64>> = poses.iter().map(|p| p.centre).collect();
     let dst: Vec<Vector3<f64>> = real_cameras.iter().map(|c| c.pose.centre).collect();
     let alignment = align(&src, &dst, &config.align)?;
@@ -817,6 +772,11 @@ pub fn mean_origin(tracked: &[TrackedCamera]) -> Geodetic {
         height_m: 0.0,
     }
 }
+
+mod source;
+
+use source::island_extent;
+pub use source::MaskSource;
 
 #[cfg(test)]
 mod tests;

@@ -15,7 +15,7 @@ pub mod bench;
 pub mod compare;
 pub mod inspect;
 pub mod reconstruct;
-mod scene;
+pub(crate) mod scene;
 pub mod segment;
 pub mod synth;
 

@@ -24,7 +24,8 @@ fn sample_scene_parts_agree() {
         "where the lines of sight meet",
         "field of view:    40.00° vertical",
         "90 poses",
-        "masks:            90 (90 at 1920×1080)",
+        "masks:            90 images (90 at 1920×1080); 0 blank, 0 full; polarity island where \
+         the orbit looks",
         "ok   frame counts",
         "ok   field of view",
     ] {
@@ -46,6 +47,72 @@ fn sample_scene_parts_agree() {
         (poi["latitude_deg"].as_f64().unwrap() - 40.68986).abs() < 1e-4,
         "{poi}"
     );
+}
+
+/// Masks inverted (island 0, sea 255) and partly blank are seen before a run: their kind,
+/// the blank frames and the polarity gate's verdict.
+#[test]
+fn inspect_reports_the_masks_kind_blank_frames_and_polarity() {
+    let h = Harness::new();
+    let sample = repo_root().join("samples/liberty");
+    let scene = h.path("scene");
+    std::fs::create_dir_all(scene.join("masks")).unwrap();
+    for part in [
+        "footage/tracking.json",
+        "reconstruction/camera_poses.txt",
+        "reconstruction/intrinsic.txt",
+        "reconstruction/pcd/combined_pcd.ply",
+    ] {
+        let to = scene.join(part);
+        std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+        std::fs::copy(sample.join(part), to).unwrap();
+    }
+    let mut names: Vec<_> = std::fs::read_dir(sample.join("masks"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    names.sort();
+    let write = |invert: bool, blank: &[usize]| {
+        for (i, p) in names.iter().enumerate() {
+            let m = atoll::io::masks::read_mask_file(p).unwrap();
+            let bits: Vec<bool> = m
+                .bits()
+                .iter()
+                .map(|b| *b != invert && !blank.contains(&i))
+                .collect();
+            let out = atoll::mask::Mask::new(m.width(), m.height(), bits).unwrap();
+            let file =
+                std::fs::File::create(scene.join("masks").join(p.file_name().unwrap())).unwrap();
+            atoll::io::masks::write_mask(file, &out).unwrap();
+        }
+    };
+    write(false, &[4, 40]);
+    let run = h.atoll(["inspect", "scene"]).success();
+    assert!(
+        run.stdout()
+            .contains("90 images (90 at 1920×1080); 2 blank"),
+        "{}",
+        run.stdout()
+    );
+    assert!(
+        run.stdout()
+            .contains("ok   mask content: 2 of 90 masks mark no island (frames 4, 40)"),
+        "{}",
+        run.stdout()
+    );
+    write(true, &[]);
+    let run = h.atoll(["inspect", "scene", "--json"]);
+    assert_eq!(run.code(), 1, "{}", run.stderr());
+    let doc = json_of(&run.stdout());
+    assert_eq!(doc["masks"]["kind"], "images");
+    assert!(
+        doc["masks"]["polarity"]
+            .as_str()
+            .unwrap()
+            .contains("look inverted"),
+        "{doc}"
+    );
+    assert!(run.stderr().contains("(mask content)"), "{}", run.stderr());
 }
 
 #[test]

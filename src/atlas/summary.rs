@@ -61,6 +61,13 @@ pub struct IslandRow {
     /// Relative area error against the reference outline.
     #[serde(default)]
     pub reference_area_error: Option<f64>,
+    /// The mask gate's figure: the share of the points some mask calls island that get split
+    /// votes (refused above 0.30; see `consistency.masks` in report.json).
+    #[serde(default)]
+    pub masks_split_share: Option<f64>,
+    /// Frames whose masks disagreed with the others and were left out of the shore's vote.
+    #[serde(default)]
+    pub masks_left_out: Option<usize>,
     /// Error for failed islands, a note for planned ones.
     pub message: Option<String>,
 }
@@ -105,6 +112,8 @@ impl IslandRow {
             duration_s: None,
             reference_iou: None,
             reference_area_error: None,
+            masks_split_share: None,
+            masks_left_out: None,
             message,
         }
     }
@@ -136,6 +145,11 @@ impl IslandRow {
             geodesic_area_m2: f("/geodesic/area_m2"),
             rmse_m: f("/alignment/rmse_m"),
             duration_s: f("/timings_s/total"),
+            masks_split_share: f("/consistency/masks/ambiguous_share"),
+            masks_left_out: report
+                .pointer("/masks_left_out")
+                .and_then(Value::as_array)
+                .map(Vec::len),
             ..IslandRow::bare(name, slug, Status::Done, None)
         }
     }
@@ -153,7 +167,8 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 }
 
 const CSV_HEADER: &str = "name,slug,status,area_m2,area_low_m2,area_high_m2,area_paper_m2,\
-coastline_length_m,ruler_m,geodesic_area_m2,rmse_m,duration_s,reference_iou,reference_area_error,message";
+coastline_length_m,ruler_m,geodesic_area_m2,rmse_m,duration_s,reference_iou,reference_area_error,\
+masks_split_share,masks_left_out,message";
 
 fn num(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x}"))
@@ -195,6 +210,8 @@ pub fn summary_csv(rows: &[IslandRow]) -> String {
             num(r.duration_s),
             num(r.reference_iou),
             num(r.reference_area_error),
+            num(r.masks_split_share),
+            r.masks_left_out.map_or(String::new(), |n| n.to_string()),
             r.message.clone().unwrap_or_default(),
         ]);
     }

@@ -2,17 +2,21 @@
 //! tracking export, a Pi-Long folder, a whole scene folder), read it with the `io` readers and
 //! summarise it with [`crate::inspect`].
 
+use crate::camera::{orbit_centre, Camera};
+use crate::consistency::polarity::{check_polarity, mask_shape};
 use crate::consistency::ConsistencyConfig;
 use crate::geodesy::Geodetic;
+use crate::geodesy::LocalFrame;
 use crate::inspect::{
     orbit_warnings, scene_checks, summarize_orbit, summarize_reconstruction, InspectedKind,
     Inspection, MasksSummary, OrbitInput, PoiSource, ProjectInfo, SceneParts, Span,
 };
 use crate::io::esp::{read_esp_file, EspProject, Interpolation, MODEL_VERSION};
 use crate::io::ges::{read_tracking_file, Tracking};
-use crate::io::masks::{list_masks, read_mask_size_file};
+use crate::io::masks::{MaskFiles, MaskKind};
 use crate::io::pilong::{read_reconstruction_dir, Reconstruction, POSES_FILE};
 use crate::io::InputError;
+use crate::measure::{enu_cameras, mean_origin, MaskSource, TrackedCamera};
 use std::path::{Path, PathBuf};
 
 /// The tracking export inside a scene folder.
@@ -115,10 +119,23 @@ pub fn inspect_path(path: &Path, config: &ConsistencyConfig) -> Result<Inspectio
     }
     let tracking = read_tracking_file(&parts[0])?;
     let rec = read_reconstruction_dir(&parts[1])?;
-    let masks = masks_summary(&parts[2])?;
     let intrinsics: Vec<_> = (0..tracking.frames.len())
         .map(|i| tracking.intrinsics(i))
         .collect();
+    let tracked: Vec<TrackedCamera> = tracking
+        .frames
+        .iter()
+        .zip(&intrinsics)
+        .map(|(f, k)| TrackedCamera {
+            position: f.coordinate,
+            rotation_ecef: f.camera_to_ecef(),
+            intrinsics: *k,
+        })
+        .collect();
+    let cameras = enu_cameras(&tracked, &LocalFrame::new(mean_origin(&tracked)));
+    let masks = masks_summary(&parts[2], &cameras, config)?;
+    let project =
+        crate::pipeline::scene::match_tracking_project(&parts[0], &tracking, &config.project);
     let mut found = empty(InspectedKind::Scene);
     found.checks = scene_checks(
         &SceneParts {
@@ -126,6 +143,7 @@ pub fn inspect_path(path: &Path, config: &ConsistencyConfig) -> Result<Inspectio
             poses: rec.poses.len(),
             intrinsics: rec.intrinsics.as_deref(),
             masks: &masks,
+            project: project.as_ref().map(|(_, p)| p),
         },
         config,
     );
@@ -189,20 +207,54 @@ fn reconstruction_summary(rec: &Reconstruction) -> crate::inspect::Reconstructio
     summarize_reconstruction(rec.poses.len(), rec.cloud.len(), rec.intrinsics.as_deref())
 }
 
-/// The count and sizes of the masks in `dir` (PNG headers only).
-fn masks_summary(dir: &Path) -> Result<MasksSummary, InputError> {
-    let paths = list_masks(dir)?;
+/// The masks of `dir`: count, sizes and kind, and, decoded one at a time, the blank and full
+/// frames and the polarity gate's verdict (with `cameras`, the tracked cameras in ENU metres).
+fn masks_summary(
+    dir: &Path,
+    cameras: &[Camera],
+    config: &ConsistencyConfig,
+) -> Result<MasksSummary, InputError> {
+    let files = MaskFiles::from_dir(dir)?;
+    let poi = orbit_centre(cameras, 0.0).map(|[x, y]| nalgebra::Vector3::new(x, y, 0.0));
     let mut sizes: Vec<((u32, u32), usize)> = Vec::new();
-    for p in &paths {
-        let size = read_mask_size_file(p)?;
+    let (mut blank_frames, mut full_frames, mut shapes) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..files.len() {
+        let camera = cameras.get(i);
+        let prompt = camera.zip(poi).and_then(|(c, p)| {
+            c.project(&p, 0.0).map(|(u, v, _)| {
+                [
+                    (f64::from(u) + 0.5) / f64::from(c.intrinsics.width.max(1)),
+                    (f64::from(v) + 0.5) / f64::from(c.intrinsics.height.max(1)),
+                ]
+            })
+        });
+        let mask = files.mask_at(i, prompt).map_err(|e| {
+            let path = files.paths().get(i).map_or(dir, PathBuf::as_path);
+            InputError::new(path, std::io::Error::other(e.to_string()))
+        })?;
+        let size = (mask.width(), mask.height());
         match sizes.iter_mut().find(|(s, _)| *s == size) {
             Some((_, n)) => *n += 1,
             None => sizes.push((size, 1)),
         }
+        let island = mask.bits().iter().filter(|b| **b).count();
+        if island == 0 {
+            blank_frames.push(i);
+        } else if island == mask.bits().len() {
+            full_frames.push(i);
+        }
+        shapes.push(Some(mask_shape(&mask, camera, poi)));
     }
+    let polarity = check_polarity(&shapes, &config.polarity)
+        .err()
+        .map(|e| e.to_string());
     Ok(MasksSummary {
-        count: paths.len(),
+        count: files.len(),
         sizes,
+        kind: Some(files.kind()),
+        blank_frames,
+        full_frames,
+        polarity,
     })
 }
 
@@ -292,7 +344,26 @@ pub fn inspection_text(found: &Inspection) -> String {
             .iter()
             .map(|((w, h), n)| format!("{n} at {w}×{h}"))
             .collect();
-        out += &format!("  masks:            {} ({})\n", m.count, sizes.join(", "));
+        let kind = match m.kind {
+            Some(MaskKind::Images) | None => "images",
+            Some(MaskKind::InstanceIds) => "instance-id images",
+            Some(MaskKind::CocoPerFrame) => "COCO run-length JSON, one per frame",
+            Some(MaskKind::CocoAll) => "COCO run-length JSON, one for all frames",
+        };
+        out += &format!(
+            "  masks:            {} {kind} ({}); {} blank, {} full; polarity {}\n",
+            m.count,
+            sizes.join(", "),
+            m.blank_frames.len(),
+            m.full_frames.len(),
+            if m.polarity.is_some() {
+                "inverted"
+            } else {
+                "island where the orbit looks"
+            }
+        );
+        out += "  mask agreement:   measured through the cloud by atoll run (report.json \
+                consistency.masks)\n";
     }
     if !found.checks.is_empty() {
         out += "  checks:\n";
