@@ -164,6 +164,17 @@ pub struct Consistency {
     pub project: Option<project::ProjectMatch>,
 }
 
+/// The upper median of `v` (reordered in place; the middle value, the upper of the middle two
+/// for an even count); NaN for an empty slice.
+pub(crate) fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
+}
+
 /// RMS distance of points from their mean.
 pub fn orbit_radius_m(centres: &[Vector3<f64>]) -> f64 {
     if centres.is_empty() {

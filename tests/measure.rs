@@ -324,6 +324,31 @@ fn shipped_sample_runs() {
     assert!(err.abs() < 0.05, "sample area off by {:.2} %", err * 100.0);
 }
 
+/// A copy of `base` whose masks `tests/SCRIPT` rewrote as `kind` (`None`: Python or its
+/// libraries are missing, and the test is skipped unless CI requires them).
+fn rewritten_masks(
+    h: &Harness,
+    base: &Path,
+    script: &str,
+    kind: &str,
+    install: &str,
+) -> Option<PathBuf> {
+    let scene = h.path(&format!("scene-{kind}"));
+    for sub in ["footage", "reconstruction"] {
+        copy_scene(&base.join(sub), &scene.join(sub));
+    }
+    let script = repo_root().join("tests").join(script);
+    let (source, masks) = (base.join("masks"), scene.join("masks"));
+    let args = [
+        script.to_str().unwrap(),
+        source.to_str().unwrap(),
+        masks.to_str().unwrap(),
+        kind,
+    ];
+    common::external("python3", &args, install)?;
+    Some(scene)
+}
+
 /// Masks rewritten by Pillow as segmenters and notebooks save them (`tests/pillow_masks.py`)
 /// measure the same island as the binary masks they came from.
 #[test]
@@ -331,23 +356,10 @@ fn masks_as_segmenters_write_them_measure_the_same_island() {
     let h = Harness::new();
     let base = noisy_scene();
     let reference = area(&run_scene(&h, base, &[]));
-    let script = repo_root().join("tests/pillow_masks.py");
     for kind in ["jpeg", "soft", "rgba", "palette", "gray16", "ids"] {
-        let scene = h.path(&format!("scene-{kind}"));
-        for sub in ["footage", "reconstruction"] {
-            copy_scene(&base.join(sub), &scene.join(sub));
-        }
-        let masks = scene.join("masks");
-        let source = base.join("masks");
-        let args = [
-            script.to_str().unwrap(),
-            source.to_str().unwrap(),
-            masks.to_str().unwrap(),
-            kind,
-        ];
-        if common::external("python3", &args, "PyPI pillow").is_none() {
+        let Some(scene) = rewritten_masks(&h, base, "pillow_masks.py", kind, "PyPI pillow") else {
             return;
-        }
+        };
         let got = area(&run_scene(&h, &scene, &[]));
         assert!(
             (got / reference - 1.0).abs() < 0.005,
@@ -365,23 +377,11 @@ fn instance_masks_measure_the_instance_where_the_orbit_looks() {
     let h = Harness::new();
     let base = noisy_scene();
     let reference = area(&run_scene(&h, base, &[]));
-    let script = repo_root().join("tests/instance_masks.py");
     for kind in ["coco-frames", "coco-results", "coco-dataset", "ids"] {
-        let scene = h.path(&format!("scene-{kind}"));
-        for sub in ["footage", "reconstruction"] {
-            copy_scene(&base.join(sub), &scene.join(sub));
-        }
-        let masks = scene.join("masks");
-        let source = base.join("masks");
-        let args = [
-            script.to_str().unwrap(),
-            source.to_str().unwrap(),
-            masks.to_str().unwrap(),
-            kind,
-        ];
-        if common::external("python3", &args, "PyPI pycocotools, pillow").is_none() {
+        let install = "PyPI pycocotools, pillow";
+        let Some(scene) = rewritten_masks(&h, base, "instance_masks.py", kind, install) else {
             return;
-        }
+        };
         let extra: &[&str] = if kind == "ids" {
             &["--mask-instances"]
         } else {

@@ -5,6 +5,7 @@
 //! `camera_poses.txt`) is refused here, by name, before the masks are blamed for what the
 //! cloud does. Pure computation, ENU metres.
 
+use super::median;
 use crate::camera::{median_distance_m, orbit_centre, Camera};
 
 /// When the cloud counts as off the view.
@@ -134,16 +135,6 @@ pub fn check_placement(
         });
     }
     Ok(())
-}
-
-/// The median of `v` (reordered in place); NaN for an empty slice.
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mid = v.len() / 2;
-    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
-    *m
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! bound, and [`check_project`] refuses a tracking that fits the project only when shifted.
 //! Pure computation, ENU metres.
 
+use super::median;
 use crate::geodesy::{Geodetic, LocalFrame};
 
 /// How the tracking is compared with the project.
@@ -157,16 +158,6 @@ pub fn check_project(found: &ProjectMatch) -> Result<(), TrackingShifted> {
         });
     }
     Ok(())
-}
-
-/// The median of `v` (reordered in place); NaN for an empty slice.
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mid = v.len() / 2;
-    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
-    *m
 }
 
 #[cfg(test)]
