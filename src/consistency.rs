@@ -19,6 +19,7 @@
 //! Pure computation: angles in degrees at the edges, lengths in metres.
 
 pub mod agreement;
+pub mod band;
 pub mod frames;
 pub mod placement;
 pub mod polarity;
@@ -56,6 +57,9 @@ pub struct ConsistencyConfig {
     pub placement: placement::PlacementConfig,
     /// How the tracking is compared with the project beside it ([`project::check_project`]).
     pub project: project::ProjectCheckConfig,
+    /// When the band where the masks disagree is too wide ([`band::check_split_band`];
+    /// accepted with `agreement.accept_poor_masks`).
+    pub split_band: band::SplitBandConfig,
 }
 
 impl Default for ConsistencyConfig {
@@ -70,6 +74,7 @@ impl Default for ConsistencyConfig {
             agreement: agreement::AgreementConfig::default(),
             placement: placement::PlacementConfig::default(),
             project: project::ProjectCheckConfig::default(),
+            split_band: band::SplitBandConfig::default(),
         }
     }
 }
@@ -162,6 +167,8 @@ pub struct Consistency {
     pub cloud: Option<placement::CloudPlacement>,
     /// How the tracking fits the project (`.esp`) beside it, when there is one ([`project`]).
     pub project: Option<project::ProjectMatch>,
+    /// The width of the band where the masks disagree ([`band`]).
+    pub split_band: Option<band::SplitBand>,
 }
 
 /// The upper median of `v` (reordered in place; the middle value, the upper of the middle two

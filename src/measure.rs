@@ -200,6 +200,9 @@ pub enum MeasureError {
         /// The cameras' mean latitude and longitude, degrees.
         cameras: [f64; 2],
     },
+    /// The masks disagree over a band too wide for noise.
+    #[error(transparent)]
+    WideSplitBand(crate::consistency::band::WideSplitBand),
     /// The aligned cloud lies away from where the cameras look.
     #[error(transparent)]
     CloudOffView(crate::consistency::placement::CloudOffView),
@@ -639,6 +642,7 @@ fn cross_check(
         masks: None,
         cloud: None,
         project: None,
+        split_band: None,
     })
 }
 

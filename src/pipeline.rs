@@ -22,7 +22,7 @@ pub mod synth;
 pub use scene::{find_tracking, input_source, InputSource, SceneError, SceneInput};
 
 use crate::align::{AlignError, Centres};
-use crate::georef::{georeference_with_views, GeorefConfig, GeorefError};
+use crate::georef::{georeference_with_views, GeorefConfig, GeorefError, Products};
 use crate::io::masks::{self, MaskFiles};
 use crate::io::output::{OutputError, ReplacePolicy, StagedOutput};
 use crate::io::pilong::{self, CLOUD_FILE, INTRINSICS_FILE, POSES_FILE};
@@ -303,6 +303,7 @@ pub fn measure_scene(
         config.georef.as_ref().unwrap_or(&default_georef),
         Some(&views),
     )?;
+    check_split_band(&mut m, &p, &config.measure.consistency, inputs)?;
     let mut products_s = None;
     let products = match &config.georef {
         Some(_) => {
@@ -436,6 +437,70 @@ fn check_mask_aspect(
             render_width: render.0,
             render_height: render.1,
         });
+    }
+    Ok(())
+}
+
+/// Measures the band where the masks disagree along the traced coastline, records it in the
+/// measurement's consistency, and refuses a band too wide for noise (unless poor masks are
+/// accepted, or a poor alignment was: then the cloud is what is off).
+fn check_split_band(
+    m: &mut Measurement,
+    p: &Products,
+    config: &crate::consistency::ConsistencyConfig,
+    inputs: &ScenePaths,
+) -> Result<(), RunError> {
+    use crate::consistency::band::{check_split_band, split_band, split_points_near};
+    if m.consistency.masks.is_none() {
+        return Ok(());
+    }
+    let Some(centre) = crate::camera::orbit_centre(&m.cameras, 0.0) else {
+        return Ok(());
+    };
+    // The island's reach from the orbit's centre, and a margin for a damaged band beside it.
+    let reach_m = p
+        .coastline
+        .islands
+        .iter()
+        .flat_map(|i| i.polygon.exterior().points())
+        .map(|q| (q.x() - centre[0]).hypot(q.y() - centre[1]))
+        .fold(0.0, f64::max);
+    let radius_m = reach_m + (0.15 * reach_m).max(50.0);
+    let split = split_points_near(
+        &m.aligned_cloud.positions,
+        &m.counts,
+        centre,
+        radius_m,
+        &config.agreement,
+    );
+    // The density of the island's points: the robust estimate's cells.
+    let area_per_point_m2 = m.robust.cell_size_m.powi(2) / m.robust.points_per_cell;
+    let gsd_m = crate::camera::median_distance_m(&m.cameras, centre)
+        .zip(m.cameras.first())
+        .map(|(d, c)| d / c.intrinsics.fy);
+    let band =
+        gsd_m.and_then(|g| split_band(split, area_per_point_m2, p.coastline.headline.length_m, g));
+    m.consistency.split_band = band;
+    let Some(band) = band else {
+        return Ok(());
+    };
+    if let Err(e) = check_split_band(&band, &config.split_band) {
+        if config.agreement.accept_poor_masks || !m.consistency.accepted_failures.is_empty() {
+            log::warn!("accepted on request: {e}");
+            m.consistency.accepted_failures.push(e.to_string());
+        } else {
+            return Err(RunError::MeasureInput {
+                input: inputs.masks.clone(),
+                source: MeasureError::WideSplitBand(e),
+            });
+        }
+    } else if band.width_px > config.split_band.warn_px {
+        log::warn!(
+            "the masks disagree over a band {:.0} px wide along the coast (well-matched masks: \
+             a few pixels, at most 10 on atoll's accuracy matrix); check that they are this \
+             render's frames, in order and unshifted",
+            band.width_px
+        );
     }
     Ok(())
 }

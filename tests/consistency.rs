@@ -306,3 +306,44 @@ fn tracking_shifted_against_the_project_is_refused_and_a_fit_is_reported() {
     assert_refused(&r, &["tracking.json", "orbit.esp", "frame i+5", "shifted"]);
     assert!(started.elapsed().as_secs() < 20, "refused in seconds");
 }
+
+/// The second half of the masks listed 5 frames off (a listing that slipped part way): the
+/// masks still agree in the main, but disagree over a band along the coast far wider than
+/// noise makes it; refused in seconds, and measured (recorded) with --accept-poor-masks.
+#[test]
+fn masks_listed_some_frames_off_for_half_the_sequence_are_refused() {
+    let h = Harness::new();
+    let scene = sample_copy(&h);
+    let dir = scene.join("masks");
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    names.sort();
+    let bytes: Vec<Vec<u8>> = names.iter().map(|p| std::fs::read(p).unwrap()).collect();
+    let (n, half) = (names.len(), names.len() / 2);
+    for i in half..n {
+        let from = half + (i - half + 5) % (n - half);
+        std::fs::write(&names[i], &bytes[from]).unwrap();
+    }
+    let started = std::time::Instant::now();
+    let r = run(&h, &scene, &[]);
+    assert_refused(&r, &["masks", "disagree over a band", "px"]);
+    assert!(started.elapsed().as_secs() < 20, "refused in seconds");
+    let r = run(&h, &scene, &["--accept-poor-masks"]);
+    assert_eq!(r.code(), 0, "{}", r.stderr());
+    let report = read_json(&h.path("out/report.json"));
+    let band = report["consistency"]["split_band"]["width_px"]
+        .as_f64()
+        .unwrap();
+    assert!(band > 20.0, "{band}");
+    let accepted = report["consistency"]["accepted_failures"]
+        .as_array()
+        .unwrap();
+    assert!(
+        accepted
+            .iter()
+            .any(|a| a.as_str().unwrap().contains("band")),
+        "{accepted:?}"
+    );
+}

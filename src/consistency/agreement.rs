@@ -96,15 +96,13 @@ pub struct PoorMasks {
 /// ```
 pub fn mask_agreement(counts: &VoteCounts, cfg: &AgreementConfig) -> MaskAgreement {
     let (mut points, mut ambiguous, mut island) = (0usize, 0usize, 0usize);
-    let [lo, hi] = cfg.ambiguous;
     for (&v, &n) in counts.votes.iter().zip(&counts.visible) {
-        if n < cfg.min_views.max(1) || v == 0 {
+        let Some(split) = split_vote(v, n, cfg) else {
             continue;
-        }
+        };
         points += 1;
-        let f = f64::from(v) / f64::from(n);
-        ambiguous += usize::from(f > lo && f < hi);
-        island += usize::from(f >= 0.5);
+        ambiguous += usize::from(split);
+        island += usize::from(f64::from(v) >= 0.5 * f64::from(n));
     }
     let share = |k: usize| {
         if points > 0 {
@@ -118,6 +116,17 @@ pub fn mask_agreement(counts: &VoteCounts, cfg: &AgreementConfig) -> MaskAgreeme
         ambiguous_share: share(ambiguous),
         island_share: share(island),
     }
+}
+
+/// Whether a point with `votes` island votes of `visible` views has a split vote (its fraction
+/// in the ambiguous middle); `None` when it does not count (too few views, or no mask calls it
+/// island).
+pub fn split_vote(votes: u16, visible: u16, cfg: &AgreementConfig) -> Option<bool> {
+    if visible < cfg.min_views.max(1) || votes == 0 {
+        return None;
+    }
+    let f = f64::from(votes) / f64::from(visible);
+    Some(f > cfg.ambiguous[0] && f < cfg.ambiguous[1])
 }
 
 /// Refuses masks whose agreement `a` is below what `cfg` accepts: too many split votes, or too
