@@ -18,6 +18,7 @@ pub mod products;
 pub mod qgis;
 pub mod reference;
 pub mod report;
+pub mod shown;
 pub mod stac;
 pub mod world_file;
 

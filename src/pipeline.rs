@@ -31,6 +31,7 @@ use crate::io::report::{
     read_inference, write_report, InferenceRecord, InferenceReport, InputInfo, Inputs, Report,
     ReportParts, RunTimings, INFERENCE_FILE,
 };
+use crate::io::shown::{folder_name, shown_path};
 use crate::io::{ges, InputError};
 use crate::measure::{measure, MeasureConfig, MeasureError, Measurement, TrackedCamera};
 use crate::shore::ShoreViews;
@@ -51,8 +52,10 @@ pub struct ScenePaths {
 
 impl ScenePaths {
     /// The scene the inputs come from, as the user named it: the deepest folder holding all
-    /// three (`samples/liberty` for its `footage/tracking.json`, `reconstruction` and `masks`),
-    /// or the reconstruction folder when they share none.
+    /// three (`samples/liberty` for its `footage/tracking.json`, `reconstruction` and `masks`;
+    /// `.` for `./footage/tracking.json`, `./reconstruction` and `./masks`), or the
+    /// reconstruction folder when they share none (or only the root). The products name it by
+    /// its last component alone ([`crate::io::shown::folder_name`]).
     ///
     /// ```
     /// use atoll::pipeline::ScenePaths;
@@ -76,7 +79,12 @@ impl ScenePaths {
                 .count();
             common.truncate(same);
         }
-        let named = common.iter().any(|c| matches!(c, Component::Normal(_)));
+        let named = common.iter().any(|c| {
+            matches!(
+                c,
+                Component::Normal(_) | Component::CurDir | Component::ParentDir
+            )
+        });
         if named {
             common.iter().collect()
         } else {
@@ -270,13 +278,19 @@ pub fn measure_scene(
     m.consistency.project = project.map(|(_, found)| found);
     log_measurement(&m);
     let inference = inference_report(&inputs.reconstruction, &inputs.masks);
+    let scene = inputs.scene_folder();
     let input_info = Inputs {
-        tracking: input_info(&inputs.tracking, std::slice::from_ref(&inputs.tracking)),
+        tracking: input_info(
+            &inputs.tracking,
+            &scene,
+            std::slice::from_ref(&inputs.tracking),
+        ),
         reconstruction: input_info(
             &inputs.reconstruction,
+            &scene,
             &reconstruction_files(&inputs.reconstruction),
         ),
-        masks: input_info(&inputs.masks, &mask_paths),
+        masks: input_info(&inputs.masks, &scene, &mask_paths),
     };
     // The coastline is the headline's source, so it is traced even when no product is written.
     let t = Instant::now();
@@ -297,7 +311,7 @@ pub fn measure_scene(
             observer.stage(Stage::Products);
             let meta = ProductsMeta {
                 island_name: name.unwrap_or("island").to_string(),
-                source_scene: inputs.scene_folder().display().to_string(),
+                source_scene: folder_name(&inputs.scene_folder()),
                 created_unix_s: std::time::SystemTime::now()
                     .duration_since(std::time::UNIX_EPOCH)
                     .map_or(0, |d| d.as_secs()),
@@ -431,7 +445,11 @@ fn inference_report(reconstruction: &Path, masks: &Path) -> Option<InferenceRepo
         let path = dir.join(INFERENCE_FILE);
         let file = std::fs::File::open(&path).ok()?;
         match read_inference(std::io::BufReader::new(file)) {
-            Ok(r) => Some(r),
+            // A record written before models were named as the products name paths.
+            Ok(r) => Some(InferenceRecord {
+                model: shown_path(Path::new(&r.model), None),
+                ..r
+            }),
             Err(e) => {
                 log::warn!("{}: ignored, not an inference record: {e}", path.display());
                 None
@@ -453,9 +471,11 @@ fn reconstruction_files(dir: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
-fn input_info(path: &Path, files: &[PathBuf]) -> InputInfo {
+/// `report.json`'s record of one input: its path as [`shown_path`] names it (as given when
+/// relative, else from the scene folder's name down), its size and file count.
+fn input_info(path: &Path, scene: &Path, files: &[PathBuf]) -> InputInfo {
     InputInfo {
-        path: path.display().to_string(),
+        path: shown_path(path, Some(scene)),
         bytes: files
             .iter()
             .filter_map(|f| std::fs::metadata(f).ok())
@@ -494,7 +514,7 @@ pub(crate) fn commit_model_run(
     let total_ms = run.model_s * 1e3;
     let record = InferenceRecord {
         stage: run.stage.to_string(),
-        model: run.model.display().to_string(),
+        model: shown_path(run.model, None),
         device: run.device.to_string(),
         onnxruntime: run.onnxruntime,
         frames: run.frames,

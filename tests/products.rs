@@ -3,6 +3,8 @@
 //! (`.ci/run` installs Debian's gdal-bin so they run in CI).
 
 mod common;
+#[path = "products/leaks.rs"]
+mod leaks;
 
 use atoll::coastline::check_valid;
 use atoll::geodesy::lonlat_polygon_to_enu;
@@ -377,10 +379,11 @@ fn names_world_file_and_stac_item() {
     let len = props["coastline_length_m"].as_f64().unwrap();
     assert!((len / report["coastline"]["length_m"].as_f64().unwrap() - 1.0).abs() < 1e-9);
     assert!(report["coastline"]["planar_perimeter_m"].as_f64().unwrap() > 0.0);
-    // The scene folder, not its reconstruction subfolder.
-    assert_eq!(props["source_scene"], scene.display().to_string());
+    // The scene folder's name, not its reconstruction subfolder's (nor its path: see leaks.rs).
+    let name = scene.file_name().unwrap().to_str().unwrap();
+    assert_eq!(props["source_scene"], name);
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    let subtitle = format!("from scene <strong>{}</strong>", scene.display());
+    let subtitle = format!("from scene <strong>{name}</strong>");
     assert!(
         html.contains(&subtitle),
         "report.html names the scene folder"

@@ -17,7 +17,9 @@ pub const ATOLL_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// One input file or folder.
 #[derive(Debug, Clone, Serialize)]
 pub struct InputInfo {
-    /// The path as given.
+    /// The path as given when relative, else from the scene folder's name down
+    /// (`liberty/masks`), or its last component when it lies outside the scene
+    /// ([`crate::io::shown::shown_path`]): never an absolute path.
     pub path: String,
     /// Total size in bytes.
     pub bytes: u64,
@@ -595,7 +597,8 @@ pub struct ChunkRecord {
 pub struct InferenceRecord {
     /// `reconstruct` or `segment`.
     pub stage: String,
-    /// The model file as given.
+    /// The model file as given when relative, else its file name (never an absolute path:
+    /// [`crate::io::shown::shown_path`]).
     pub model: String,
     /// `cpu` or `cuda`.
     pub device: String,

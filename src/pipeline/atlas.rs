@@ -289,7 +289,7 @@ pub fn run_atlas(
         .collect();
     let record = AtlasRecord {
         atoll_version: crate::io::report::ATOLL_VERSION.to_string(),
-        manifest: manifest_path.display().to_string(),
+        manifest: crate::io::shown::shown_path(manifest_path, None),
         shard: config.shard.to_string(),
         islands: positioned,
     };

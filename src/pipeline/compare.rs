@@ -187,8 +187,9 @@ pub fn compare_to(
     let mut staged = StagedOutput::update_with(out_dir, replace)?;
     let file = ComparisonFile {
         atoll_version: env!("CARGO_PKG_VERSION"),
-        result: result_file.display().to_string(),
-        reference: reference_file.display().to_string(),
+        // Named as the products name paths: relative as given, else the file name alone.
+        result: crate::io::shown::shown_path(result_file, None),
+        reference: crate::io::shown::shown_path(reference_file, None),
         reference_crs: reference.crs.label(),
         reference_features: reference.features,
         reference_names: &reference.names,

@@ -21,7 +21,8 @@ pub struct PositionedRow {
 pub struct AtlasRecord {
     /// The atoll that wrote it.
     pub atoll_version: String,
-    /// The manifest (the manifests, for a merge).
+    /// The manifest (the manifests, for a merge): as given when relative, else its file name
+    /// ([`crate::io::shown::shown_path`]).
     pub manifest: String,
     /// The shard (`K/N`, or `merge of N`).
     pub shard: String,
