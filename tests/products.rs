@@ -408,6 +408,24 @@ fn names_world_file_and_stac_item() {
         let tif_info: serde_json::Value =
             serde_json::from_str(&gdal("gdalinfo", &["-json", tif.to_str().unwrap()]).unwrap())
                 .unwrap();
+        // Its CRS from heightmap.png.aux.xml (GDAL reads no .prj beside a PNG), the world file
+        // placing it.
+        let wkt = info["coordinateSystem"]["wkt"].as_str().unwrap_or_default();
+        assert!(
+            wkt.starts_with("PROJCRS[\"WGS 84 / UTM zone 18N\"")
+                && wkt.contains("ID[\"EPSG\",32618]"),
+            "heightmap.png has the products' CRS: {wkt:?}"
+        );
+        let read: Vec<&str> = info["files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f.as_str().unwrap().rsplit('/').next().unwrap())
+            .collect();
+        assert!(
+            read.contains(&"heightmap.png.aux.xml") && read.contains(&"heightmap.pgw"),
+            "{read:?}"
+        );
         let (a, b) = (
             info["geoTransform"].clone(),
             tif_info["geoTransform"].clone(),

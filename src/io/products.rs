@@ -1,5 +1,6 @@
 //! The GIS product files of a run, encoded from the georeferencing stage's [`Products`]:
-//! `coastline.geojson`, the projected GeoTIFFs (UTM zone by default), the PNG preview and its world file, the LAZ cloud,
+//! `coastline.geojson`, the projected GeoTIFFs (UTM zone by default), the PNG preview with its
+//! world file and GDAL auxiliary file (its CRS), the LAZ cloud,
 //! `report.html`, the QGIS styles beside the layers and the QGIS project `atoll.qgs`, and the
 //! STAC Item `stac.json` describing them all (with `report.json`), written through a
 //! [`StagedOutput`]. Nothing is computed here: every figure comes from the [`Measurement`] and
@@ -24,19 +25,20 @@ use crate::io::qgis::{
 };
 use crate::io::report::ATOLL_VERSION;
 use crate::io::stac::{rfc3339_utc, sha256, write_stac_item, StacAsset, StacItem};
-use crate::io::world_file::write_world_file;
+use crate::io::world_file::{write_pam_srs, write_world_file};
 use crate::measure::Measurement;
 use geo::CoordsIter;
 
 /// The product files, in the order they are written (`orthophoto.tif` only when the cloud has
 /// colours: see [`product_files`]); `stac.json` is written last, after `report.json`.
-pub const PRODUCT_FILES: [&str; 13] = [
+pub const PRODUCT_FILES: [&str; 14] = [
     "coastline.geojson",
     "heightmap.tif",
     "footprint.tif",
     "orthophoto.tif",
     "heightmap.png",
     "heightmap.pgw",
+    "heightmap.png.aux.xml",
     "island.laz",
     "report.html",
     "coastline.qml",
@@ -123,7 +125,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
         ),
         "heightmap.png" => (
             "heightmap_preview",
-            "Grayscale height preview (placed by heightmap.pgw)",
+            "Grayscale height preview (placed by heightmap.pgw, CRS in heightmap.png.aux.xml)",
             "image/png",
             &["overview"],
             projected,
@@ -133,6 +135,14 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "heightmap_world_file",
             "World file of heightmap.png",
             "text/plain",
+            &["metadata"],
+            projected,
+            false,
+        ),
+        "heightmap.png.aux.xml" => (
+            "heightmap_preview_crs",
+            "CRS of heightmap.png (GDAL auxiliary file, WKT)",
+            "application/xml",
             &["metadata"],
             projected,
             false,
@@ -429,6 +439,9 @@ pub fn write_products(
     written.put(output, p, "heightmap.png", &encoded.height_png)?;
     written.put_with(output, p, "heightmap.pgw", |w| {
         write_world_file(w, &r.height_m.spec)
+    })?;
+    written.put_with(output, p, "heightmap.png.aux.xml", |w| {
+        write_pam_srs(w, &p.crs().wkt())
     })?;
     let laz = laz.map_err(WriteProductsError::Las)?;
     written.put(output, p, "island.laz", &laz)?;

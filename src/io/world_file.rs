@@ -1,6 +1,8 @@
 //! ESRI world file (`.pgw` beside a PNG): six lines placing a north-up picture of a grid in its
-//! CRS, so GDAL and QGIS put `heightmap.png` where `heightmap.tif` is. A world file holds no CRS:
-//! the reader is told it (the UTM zone in `report.json` and `stac.json`).
+//! CRS, so GDAL and QGIS put `heightmap.png` where `heightmap.tif` is. A world file holds no CRS,
+//! and GDAL reads no `.prj` beside a PNG: the CRS goes in GDAL's auxiliary file
+//! (`heightmap.png.aux.xml`, a PAM dataset holding the CRS's WKT), which GDAL, QGIS and rasterio
+//! read with the world file.
 //!
 //! Lines: pixel width (A), rotation (D = 0), rotation (B = 0), pixel height (E, negative: rows go
 //! south), then the easting (C) and northing (F) of the centre of the upper-left pixel, metres.
@@ -28,6 +30,30 @@ pub fn write_world_file<W: Write>(mut w: W, grid: &GridSpec) -> std::io::Result<
         writeln!(w, "{}", v + 0.0)?; // + 0.0: no "-0"
     }
     Ok(())
+}
+
+/// Writes GDAL's auxiliary file (`NAME.png.aux.xml`, a PAM dataset) naming the CRS of the
+/// picture beside it by its WKT (`wkt`, e.g. [`crate::crs::Crs::wkt`]), easting then northing.
+/// The world file places the picture; this file holds nothing else, so GDAL takes the
+/// geotransform from the world file and the CRS from here.
+///
+/// ```
+/// use atoll::crs::Crs;
+/// use atoll::io::world_file::write_pam_srs;
+/// let mut out = Vec::new();
+/// write_pam_srs(&mut out, &Crs::from_epsg(32618).unwrap().wkt()).unwrap(); // WGS 84 / UTM 18N
+/// let xml = String::from_utf8(out).unwrap();
+/// assert!(xml.starts_with("<PAMDataset>"));
+/// assert!(xml.contains(r#"AUTHORITY["EPSG","32618"]]</SRS>"#));
+/// ```
+pub fn write_pam_srs<W: Write>(mut w: W, wkt: &str) -> std::io::Result<()> {
+    let text = wkt
+        .replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;");
+    writeln!(w, "<PAMDataset>")?;
+    writeln!(w, "  <SRS dataAxisToSRSAxisMapping=\"1,2\">{text}</SRS>")?;
+    writeln!(w, "</PAMDataset>")
 }
 
 #[cfg(test)]
