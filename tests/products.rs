@@ -282,6 +282,26 @@ fn gdal_reads_the_rasters_on_the_right_utm_grid() {
                 "{name}: band description"
             );
         }
+        // The heights' vertical CRS, EGM96 height (GDAL reports the compound CRS on request).
+        let args = ["--config", "GTIFF_REPORT_COMPD_CS", "YES", "-json"];
+        let text = gdal("gdalinfo", &[&args[..], &[path.to_str().unwrap()]].concat()).unwrap();
+        let compound: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let wkt = compound["coordinateSystem"]["wkt"]
+            .as_str()
+            .unwrap_or_default();
+        if name == "heightmap.tif" {
+            assert!(
+                wkt.starts_with("COMPOUNDCRS[\"WGS 84 / UTM zone 18N + EGM96 height\"")
+                    && wkt.contains("VERTCRS[\"EGM96 height\"")
+                    && wkt.contains("ID[\"EPSG\",5773]"),
+                "{name}: {wkt}"
+            );
+        } else {
+            assert!(
+                wkt.starts_with("PROJCRS[") && !wkt.contains("VERTCRS"),
+                "{name}: no vertical CRS: {wkt}"
+            );
+        }
         match name {
             "heightmap.tif" => {
                 assert_eq!(structure["PREDICTOR"], "3", "floating-point predictor");

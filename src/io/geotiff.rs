@@ -12,7 +12,9 @@
 //! Georeferencing (GeoTIFF 1.0 keys): ModelPixelScaleTag (33550) = (s, s, 0), ModelTiepointTag
 //! (33922) tying raster corner (0, 0) to the grid's north-west corner, and GeoKeyDirectoryTag
 //! (34735) with GTModelTypeGeoKey = 1 (projected), GTRasterTypeGeoKey = 1 (PixelIsArea),
-//! GTCitationGeoKey, ProjectedCSTypeGeoKey = EPSG and ProjLinearUnitsGeoKey = 9001 (metre).
+//! GTCitationGeoKey, ProjectedCSTypeGeoKey = EPSG and ProjLinearUnitsGeoKey = 9001 (metre);
+//! for heights ([`Vertical`]) also VerticalGeoKey (e.g. 5773, EGM96 height) and
+//! VerticalUnitsGeoKey = 9001, which GDAL reads as a compound CRS.
 //! The nodata value goes in GDAL_NODATA (42113) as ASCII ("nan" for NaN); band descriptions and
 //! units in GDAL_METADATA (42112, GDAL's XML: roles `description` and `unittype`). An alpha band
 //! is marked ExtraSamples = 2 (unassociated alpha), so GDAL and QGIS show 0 as transparent.
@@ -85,6 +87,21 @@ pub struct GeoRaster<'a> {
     pub descriptions: &'a [&'a str],
     /// The unit of every band's values (GDAL's unit type, e.g. "m"), if they have one.
     pub unit: Option<&'a str>,
+    /// The vertical CRS of the values, when they are heights (vertical GeoKeys); `None` for
+    /// values that are no heights (a footprint, colours).
+    pub vertical: Option<Vertical<'a>>,
+}
+
+/// The vertical CRS of a raster's heights, in metres, written as the GeoTIFF vertical GeoKeys
+/// (VerticalGeoKey 4096, VerticalCitationGeoKey 4097, VerticalUnitsGeoKey 4099 = 9001, metre),
+/// so that GDAL reads a compound CRS: the projected CRS and this one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Vertical<'a> {
+    /// A vertical CRS by its EPSG code, e.g. 5773 (EGM96 height, heights above mean sea level).
+    Epsg(u16),
+    /// A vertical CRS EPSG does not list (a water level some metres above mean sea level),
+    /// named by its citation: VerticalGeoKey = 32767 (user-defined).
+    UserDefined(&'a str),
 }
 
 impl<'a> GeoRaster<'a> {
@@ -99,6 +116,7 @@ impl<'a> GeoRaster<'a> {
             },
             descriptions: &["height"],
             unit: Some("m"),
+            vertical: None,
         }
     }
 
@@ -113,6 +131,7 @@ impl<'a> GeoRaster<'a> {
             },
             descriptions: &["mask"],
             unit: None,
+            vertical: None,
         }
     }
 
@@ -127,6 +146,7 @@ impl<'a> GeoRaster<'a> {
             },
             descriptions: &["red", "green", "blue"],
             unit: None,
+            vertical: None,
         }
     }
 
@@ -142,6 +162,7 @@ impl<'a> GeoRaster<'a> {
             },
             descriptions: &["red", "green", "blue", "alpha"],
             unit: None,
+            vertical: None,
         }
     }
 
@@ -149,6 +170,24 @@ impl<'a> GeoRaster<'a> {
     pub fn described(self, descriptions: &'a [&'a str]) -> GeoRaster<'a> {
         GeoRaster {
             descriptions,
+            ..self
+        }
+    }
+
+    /// The same raster with its values' vertical CRS (for heights).
+    ///
+    /// ```
+    /// use atoll::io::geotiff::{encode_geotiff, GeoRaster, Vertical};
+    /// use atoll::raster::{GridSpec, Raster};
+    /// let spec = GridSpec { origin_x_m: 580_000.0, origin_y_m: 4_504_000.0, cell_size_m: 1.0, cols: 1, rows: 1 };
+    /// let heights = Raster { spec, data: vec![2.5f32] }; // metres above mean sea level
+    /// // WGS 84 / UTM zone 18N + EGM96 height (EPSG:32618 + EPSG:5773).
+    /// let r = GeoRaster::heights(&heights, 32618).with_vertical(Vertical::Epsg(5773));
+    /// assert!(encode_geotiff(&r).is_ok());
+    /// ```
+    pub fn with_vertical(self, vertical: Vertical<'a>) -> GeoRaster<'a> {
+        GeoRaster {
+            vertical: Some(vertical),
             ..self
         }
     }
@@ -300,30 +339,72 @@ pub fn write_geotiff<W: Write>(w: W, raster: &GeoRaster) -> Result<(), GeoTiffEr
         33922, // ModelTiepoint
         Value::Double(vec![0.0, 0.0, 0.0, g.origin_x_m, north_m, 0.0]),
     );
-    // The CRS's name (readers take the CRS from ProjectedCSTypeGeoKey; the citation is for people).
-    let citation = crate::crs::Crs::from_epsg(raster.epsg)
-        .map(|c| c.name())
-        .unwrap_or_else(|_| format!("EPSG:{}", raster.epsg));
-    let citation = format!("{citation}|");
-    let citation_len = u16::try_from(citation.len()).unwrap_or(u16::MAX);
-    // Header (version 1, revision 1.0, 5 keys), then keys sorted by id:
-    // (key, tag location, count, value or offset).
-    #[rustfmt::skip]
-    let keys: Vec<u16> = vec![
-        1, 1, 0, 5,
-        1024, 0, 1, 1, // GTModelTypeGeoKey: projected
-        1025, 0, 1, 1, // GTRasterTypeGeoKey: PixelIsArea
-        1026, 34737, citation_len, 0, // GTCitationGeoKey in GeoAsciiParamsTag
-        3072, 0, 1, epsg, // ProjectedCSTypeGeoKey
-        3076, 0, 1, 9001, // ProjLinearUnitsGeoKey: metre
-    ];
+    let (keys, ascii) = geo_keys(raster, epsg);
     main.insert(34735, Value::Short(keys)); // GeoKeyDirectory
-    main.insert(34737, Value::Ascii(citation)); // GeoAsciiParams
+    main.insert(34737, Value::Ascii(ascii)); // GeoAsciiParams
     if let Some(xml) = gdal_metadata(raster) {
         main.insert(42112, Value::Ascii(xml)); // GDAL_METADATA
     }
     write_cog(w, &images)?;
     Ok(())
+}
+
+/// The GeoKeyDirectory of `raster` (projected CRS `epsg`, and its vertical CRS if any) and the
+/// GeoAsciiParams its citations point into (each citation ends with `|`).
+fn geo_keys(raster: &GeoRaster, epsg: u16) -> (Vec<u16>, String) {
+    // GeoAsciiParams holds 7-bit ASCII; `|` ends a citation.
+    let ascii_of = |s: &str| -> String {
+        s.chars()
+            .map(|c| if c.is_ascii() && c != '|' { c } else { '?' })
+            .collect()
+    };
+    let mut ascii = String::new();
+    let mut cite = |text: &str| -> [u16; 2] {
+        let offset = u16::try_from(ascii.len()).unwrap_or(u16::MAX);
+        ascii.push_str(&ascii_of(text));
+        ascii.push('|');
+        let len = u16::try_from(ascii.len())
+            .unwrap_or(u16::MAX)
+            .saturating_sub(offset);
+        [len, offset]
+    };
+    // The CRS's name (readers take the CRS from ProjectedCSTypeGeoKey; the citation is for people).
+    let name = crate::crs::Crs::from_epsg(raster.epsg)
+        .map(|c| c.name())
+        .unwrap_or_else(|_| format!("EPSG:{}", raster.epsg));
+    // With a vertical CRS GDAL names the compound CRS by this citation: both names.
+    let name = match raster.vertical {
+        Some(Vertical::Epsg(5773)) => format!("{name} + EGM96 height"),
+        Some(Vertical::Epsg(code)) => format!("{name} + EPSG:{code}"),
+        Some(Vertical::UserDefined(v)) => format!("{name} + {v}"),
+        None => name,
+    };
+    let [len, offset] = cite(&name);
+    // (key, tag location, count, value or offset), sorted by key.
+    let mut entries: Vec<[u16; 4]> = vec![
+        [1024, 0, 1, 1],            // GTModelTypeGeoKey: projected
+        [1025, 0, 1, 1],            // GTRasterTypeGeoKey: PixelIsArea
+        [1026, 34737, len, offset], // GTCitationGeoKey in GeoAsciiParamsTag
+        [3072, 0, 1, epsg],         // ProjectedCSTypeGeoKey
+        [3076, 0, 1, 9001],         // ProjLinearUnitsGeoKey: metre
+    ];
+    match raster.vertical {
+        Some(Vertical::Epsg(code)) => entries.push([4096, 0, 1, code]), // VerticalGeoKey
+        Some(Vertical::UserDefined(citation)) => {
+            let [len, offset] = cite(citation);
+            entries.push([4096, 0, 1, 32767]); // VerticalGeoKey: user-defined
+            entries.push([4097, 34737, len, offset]); // VerticalCitationGeoKey
+        }
+        None => {}
+    }
+    if raster.vertical.is_some() {
+        entries.push([4099, 0, 1, 9001]); // VerticalUnitsGeoKey: metre
+    }
+    // Header: version 1, revision 1.0, the number of keys.
+    let count = u16::try_from(entries.len()).unwrap_or(u16::MAX);
+    let mut keys = vec![1, 1, 0, count];
+    keys.extend(entries.concat());
+    (keys, ascii)
 }
 
 /// The raster's pixels in TIFF order (north row first).

@@ -10,7 +10,7 @@ use crate::georef::Products;
 use crate::io::coastline_geojson::{
     write_coastline_geojson, CoastlineCollectionMeta, CoastlineFeature, CoastlineGeojsonConfig,
 };
-use crate::io::geotiff::{encode_geotiff, GeoRaster, GeoTiffError};
+use crate::io::geotiff::{encode_geotiff, GeoRaster, GeoTiffError, Vertical};
 use crate::io::html::{
     default_method_notes, write_report_html, HtmlConfig, HtmlMap, HtmlReport, MapExtent,
 };
@@ -533,7 +533,15 @@ fn encode_rasters(p: &Products) -> Result<EncodedRasters, WriteProductsError> {
         || {
             let words = [height_words(p.sea_level.height_m)];
             let words: [&str; 1] = [words[0].as_str()];
-            let heights = GeoRaster::heights(&r.height_m, epsg).described(&words);
+            // EGM96 height (EPSG:5773) at the GES datum, else the water level it lies above.
+            let vertical = if p.sea_level.height_m == 0.0 {
+                Vertical::Epsg(5773)
+            } else {
+                Vertical::UserDefined(words[0])
+            };
+            let heights = GeoRaster::heights(&r.height_m, epsg)
+                .described(&words)
+                .with_vertical(vertical);
             let heights_tif = tiff("heightmap.tif", heights)?;
             let footprint = GeoRaster::mask(&r.footprint, epsg)
                 .described(&["island footprint (1 inside the coastline, 0 outside)"]);

@@ -89,6 +89,66 @@ fn float_round_trip_with_geo_tags() {
 }
 
 #[test]
+fn heights_carry_their_vertical_crs_and_nothing_else_does() {
+    let r = Raster {
+        spec: spec(3, 2),
+        data: vec![1.0f32; 6],
+    };
+    let keys_of = |raster: &GeoRaster| {
+        let bytes = encode_geotiff(raster).unwrap();
+        let mut d = Decoder::new(Cursor::new(&bytes)).unwrap();
+        let keys = d.get_tag_u16_vec(Tag::GeoKeyDirectoryTag).unwrap();
+        let ascii = d.get_tag_ascii_string(Tag::GeoAsciiParamsTag).unwrap();
+        assert_eq!(usize::from(keys[3]) * 4 + 4, keys.len(), "header count");
+        let entries: Vec<[u16; 4]> = keys[4..]
+            .chunks(4)
+            .map(|k| [k[0], k[1], k[2], k[3]])
+            .collect();
+        assert!(entries.windows(2).all(|w| w[0][0] < w[1][0]), "sorted");
+        (entries, ascii)
+    };
+    let (keys, ascii) = keys_of(&GeoRaster::heights(&r, 32618).with_vertical(Vertical::Epsg(5773)));
+    assert_eq!(keys.len(), 7);
+    assert!(keys.contains(&[4096, 0, 1, 5773]), "{keys:?}");
+    assert!(keys.contains(&[4099, 0, 1, 9001]), "{keys:?}");
+    assert_eq!(ascii, "WGS 84 / UTM zone 18N + EGM96 height|");
+    assert!(keys.contains(&[1026, 34737, ascii.len() as u16, 0]));
+
+    // A water level EPSG does not list: user-defined, named by its citation after the CRS's.
+    let level = "height above the water level +0.80 m";
+    let (keys, ascii) =
+        keys_of(&GeoRaster::heights(&r, 32618).with_vertical(Vertical::UserDefined(level)));
+    assert!(keys.contains(&[4096, 0, 1, 32767]), "{keys:?}");
+    let cite = keys
+        .iter()
+        .find(|k| k[0] == 4097)
+        .expect("VerticalCitationGeoKey");
+    let (offset, len) = (usize::from(cite[3]), usize::from(cite[2]));
+    assert_eq!(&ascii[offset..offset + len], format!("{level}|"));
+    assert!(keys.contains(&[4099, 0, 1, 9001]));
+
+    // Heights without one, a footprint and colours: the five projected keys alone.
+    let fp = Raster {
+        spec: spec(3, 2),
+        data: vec![1u8; 6],
+    };
+    let rgb = Raster {
+        spec: spec(3, 2),
+        data: vec![[1u8, 2, 3]; 6],
+    };
+    for raster in [
+        GeoRaster::heights(&r, 32618),
+        GeoRaster::mask(&fp, 32618),
+        GeoRaster::rgba(&rgb, &fp, 32618),
+    ] {
+        let (keys, ascii) = keys_of(&raster);
+        assert_eq!(keys.len(), 5, "{keys:?}");
+        assert!(keys.iter().all(|k| k[0] < 4096), "{keys:?}");
+        assert_eq!(ascii, "WGS 84 / UTM zone 18N|");
+    }
+}
+
+#[test]
 fn u8_and_rgb_round_trip() {
     let (cols, rows) = (7, 5);
     let fp = Raster {
