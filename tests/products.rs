@@ -5,6 +5,8 @@
 mod common;
 #[path = "products/leaks.rs"]
 mod leaks;
+#[path = "products/stac.rs"]
+mod stac;
 
 use atoll::coastline::check_valid;
 use atoll::geodesy::lonlat_polygon_to_enu;
@@ -387,7 +389,7 @@ fn ogr_reads_the_coastline_in_crs84() {
 }
 
 #[test]
-fn names_world_file_and_stac_item() {
+fn names_and_world_file() {
     let (scene, out) = clean_run();
     let report = read_json(&out.join("report.json"));
     let coast = read_json(&out.join("coastline.geojson"));
@@ -458,72 +460,6 @@ fn names_world_file_and_stac_item() {
             );
         }
     }
-
-    // stac.json: STAC 1.0.0 with the projection extension; every product is an asset whose
-    // checksum is the SHA2-256 multihash of the file.
-    let stac = read_json(&out.join("stac.json"));
-    assert_eq!(stac["stac_version"], "1.0.0");
-    assert_eq!(stac["type"], "Feature");
-    assert!(stac["stac_extensions"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .any(|e| e.as_str().unwrap().contains("/projection/")));
-    assert_eq!(stac["properties"]["proj:epsg"], 32618);
-    assert!(stac["properties"]["datetime"]
-        .as_str()
-        .unwrap()
-        .ends_with('Z'));
-    let assets = stac["assets"].as_object().unwrap();
-    let mut described: Vec<String> = assets
-        .values()
-        .map(|a| {
-            a["href"]
-                .as_str()
-                .unwrap()
-                .trim_start_matches("./")
-                .to_string()
-        })
-        .collect();
-    described.sort();
-    let mut files: Vec<String> = common::files_below(out)
-        .into_iter()
-        .filter(|f| f != "stac.json")
-        .collect();
-    files.sort();
-    assert_eq!(
-        described, files,
-        "every file but stac.json itself is an asset"
-    );
-    for a in assets.values() {
-        let file = out.join(a["href"].as_str().unwrap().trim_start_matches("./"));
-        let bytes = std::fs::read(&file).unwrap();
-        let want = format!("1220{}", hex_sha256(&bytes));
-        assert_eq!(a["file:checksum"], want.as_str(), "{}", file.display());
-        assert_eq!(a["file:size"], bytes.len());
-        assert!(a["type"].as_str().is_some_and(|t| !t.is_empty()));
-        assert!(!a["roles"].as_array().unwrap().is_empty());
-    }
-    assert_eq!(assets["heightmap"]["proj:epsg"], 32618);
-    assert_eq!(assets["coastline"]["proj:epsg"], 4326);
-    let rows = report["products"]["rows"].as_u64().unwrap();
-    assert_eq!(assets["heightmap"]["proj:shape"][0], rows);
-    // An independent checksum where sha256sum is installed.
-    let laz = out.join("island.laz");
-    if let Some(text) = external("sha256sum", &[laz.to_str().unwrap()], "GNU coreutils") {
-        let digest = text.split_whitespace().next().unwrap();
-        assert_eq!(
-            assets["points"]["file:checksum"],
-            format!("1220{digest}").as_str()
-        );
-    }
-}
-
-fn hex_sha256(bytes: &[u8]) -> String {
-    atoll::io::stac::sha256(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// The shipped sample (with floaters and depth noise): outlier removal keeps the point cloud and

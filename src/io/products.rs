@@ -24,7 +24,9 @@ use crate::io::qgis::{
     QgisError, QgisProject, Style,
 };
 use crate::io::report::ATOLL_VERSION;
-use crate::io::stac::{rfc3339_utc, sha256, write_stac_item, StacAsset, StacItem};
+use crate::io::stac::{
+    rfc3339_utc, self_link, sha256, write_stac_item, RasterBand, StacAsset, StacItem,
+};
 use crate::io::world_file::{write_pam_srs, write_world_file};
 use crate::measure::Measurement;
 use geo::CoordsIter;
@@ -270,13 +272,32 @@ impl WrittenProducts {
             roles: roles.iter().map(|r| r.to_string()).collect(),
             epsg,
             raster: raster.then_some(([g.rows, g.cols], transform)),
+            bands: raster_bands(file),
             size: bytes.len() as u64,
             sha256: sha256(bytes),
         });
     }
 }
 
-/// Writes `stac.json`: a STAC 1.0.0 Item of every file recorded in `written`.
+/// The bands of a GeoTIFF product as it is encoded (`encode_rasters`): Float32 heights in
+/// metres with NaN as nodata, a uint8 footprint, uint8 red, green, blue and alpha; none for
+/// other files (the PNG preview is a picture, not data).
+fn raster_bands(file: &str) -> Vec<RasterBand> {
+    let band = |data_type: &str, nodata: Option<f64>, unit: Option<&str>| RasterBand {
+        data_type: data_type.into(),
+        nodata,
+        unit: unit.map(str::to_string),
+    };
+    match file {
+        "heightmap.tif" => vec![band("float32", Some(f64::NAN), Some("m"))],
+        "footprint.tif" => vec![band("uint8", None, None)],
+        "orthophoto.tif" => vec![band("uint8", None, None); 4],
+        _ => Vec::new(),
+    }
+}
+
+/// Writes `stac.json`: a STAC 1.0.0 Item of every file recorded in `written`, linking to
+/// itself.
 pub fn write_stac(
     output: &mut StagedOutput,
     m: &Measurement,
@@ -343,6 +364,7 @@ pub fn write_stac(
         epsg: p.epsg(),
         properties,
         assets: written.assets.clone(),
+        links: vec![self_link("stac.json")],
     };
     output.write("stac.json", |w| write_stac_item(w, &item))
 }

@@ -4,6 +4,10 @@
 //! (file extension: `file:size` in bytes, `file:checksum` as a SHA2-256 multihash, hex: "1220"
 //! then the 64 hex digits of the digest, `sha256sum` prints the same digest).
 //!
+//! Raster assets describe their bands (raster extension `raster:bands`: data type, nodata,
+//! unit). The item links to itself (`self`, `./stac.json`, relative: the folder can be moved);
+//! a lone run's item has no `root` or `parent`, no catalog holding it.
+//!
 //! `datetime` is when the products were made: Google Earth Studio exports carry no capture date
 //! of the imagery.
 
@@ -16,6 +20,30 @@ pub const PROJECTION_EXTENSION: &str =
     "https://stac-extensions.github.io/projection/v1.1.0/schema.json";
 /// STAC file extension schema.
 pub const FILE_EXTENSION: &str = "https://stac-extensions.github.io/file/v2.1.0/schema.json";
+/// STAC raster extension schema (`raster:bands`).
+pub const RASTER_EXTENSION: &str = "https://stac-extensions.github.io/raster/v1.1.0/schema.json";
+
+/// One band of a raster asset, as the raster extension's `raster:bands` describes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RasterBand {
+    /// The sample type the file stores: "float32", "uint8".
+    pub data_type: String,
+    /// The value meaning no data, if any (NaN is written "nan").
+    pub nodata: Option<f64>,
+    /// The unit of the values ("m" for heights in metres), if any.
+    pub unit: Option<String>,
+}
+
+/// A link of the item (`rel` and a relative `href`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StacLink {
+    /// The relation: "self", "root", "parent".
+    pub rel: String,
+    /// Where it points, relative to `stac.json` (e.g. "./stac.json").
+    pub href: String,
+    /// IANA media type of the target.
+    pub media_type: String,
+}
 
 /// One file of the item.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +63,8 @@ pub struct StacAsset {
     /// For rasters: rows, columns and the GDAL geotransform as STAC's 6-term `proj:transform`
     /// `[a, b, c, d, e, f]` (x = a·col + b·row + c, y = d·col + e·row + f, metres).
     pub raster: Option<([usize; 2], [f64; 6])>,
+    /// For rasters: each band's data type, nodata and unit (`raster:bands`); empty otherwise.
+    pub bands: Vec<RasterBand>,
     /// File length, bytes.
     pub size: u64,
     /// SHA2-256 digest of the file.
@@ -82,6 +112,47 @@ pub struct StacItem {
     pub properties: Map<String, Value>,
     /// The files.
     pub assets: Vec<StacAsset>,
+    /// The links (see [`self_link`]).
+    pub links: Vec<StacLink>,
+}
+
+/// The `self` link of an item written as `file` (e.g. `stac.json`): `./FILE`, relative, so the
+/// folder can be moved.
+///
+/// ```
+/// let l = atoll::io::stac::self_link("stac.json");
+/// assert_eq!((l.rel.as_str(), l.href.as_str()), ("self", "./stac.json"));
+/// ```
+pub fn self_link(file: &str) -> StacLink {
+    StacLink {
+        rel: "self".into(),
+        href: format!("./{file}"),
+        media_type: "application/geo+json".into(),
+    }
+}
+
+/// `raster:bands` of an asset: data type, nodata (`"nan"`, `"inf"`, `"-inf"` or the number) and
+/// unit of each band.
+fn bands_json(bands: &[RasterBand]) -> Value {
+    let bands: Vec<Value> = bands
+        .iter()
+        .map(|b| {
+            let mut v = json!({ "data_type": b.data_type });
+            if let Some(n) = b.nodata {
+                v["nodata"] = match n {
+                    n if n.is_nan() => json!("nan"),
+                    n if n == f64::INFINITY => json!("inf"),
+                    n if n == f64::NEG_INFINITY => json!("-inf"),
+                    n => json!(n),
+                };
+            }
+            if let Some(u) = &b.unit {
+                v["unit"] = json!(u);
+            }
+            v
+        })
+        .collect();
+    Value::Array(bands)
 }
 
 /// Writes `item` as STAC 1.0.0 JSON (lon/lat with 7 decimals).
@@ -92,12 +163,14 @@ pub struct StacItem {
 ///     id: "liberty".into(), title: "Liberty Island".into(), datetime: "2026-01-01T00:00:00Z".into(),
 ///     polygons: vec![vec![vec![[-74.05, 40.69], [-74.04, 40.69], [-74.04, 40.70], [-74.05, 40.69]]]],
 ///     epsg: 32618, properties: Default::default(), assets: vec![],
+///     links: vec![atoll::io::stac::self_link("stac.json")],
 /// };
 /// let mut out = Vec::new();
 /// write_stac_item(&mut out, &item).unwrap();
 /// let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
 /// assert_eq!(v["stac_version"], "1.0.0");
 /// assert_eq!(v["properties"]["proj:epsg"], 32618); // WGS 84 / UTM zone 18N
+/// assert_eq!(v["links"][0]["href"], "./stac.json");
 /// ```
 pub fn write_stac_item<W: Write>(mut w: W, item: &StacItem) -> std::io::Result<()> {
     let round = |v: f64| (v * 1e7).round() / 1e7;
@@ -144,17 +217,29 @@ pub fn write_stac_item<W: Write>(mut w: W, item: &StacItem) -> std::io::Result<(
             v["proj:shape"] = json!(shape);
             v["proj:transform"] = json!(transform);
         }
+        if !a.bands.is_empty() {
+            v["raster:bands"] = bands_json(&a.bands);
+        }
         assets.insert(a.key.clone(), v);
     }
+    let mut extensions = vec![PROJECTION_EXTENSION, FILE_EXTENSION];
+    if item.assets.iter().any(|a| !a.bands.is_empty()) {
+        extensions.push(RASTER_EXTENSION);
+    }
+    let links: Vec<Value> = item
+        .links
+        .iter()
+        .map(|l| json!({ "rel": l.rel, "href": l.href, "type": l.media_type }))
+        .collect();
     let doc = json!({
         "type": "Feature",
         "stac_version": "1.0.0",
-        "stac_extensions": [PROJECTION_EXTENSION, FILE_EXTENSION],
+        "stac_extensions": extensions,
         "id": item.id,
         "bbox": bbox.map(round),
         "geometry": { "type": "MultiPolygon", "coordinates": coordinates },
         "properties": properties,
-        "links": [],
+        "links": links,
         "assets": assets,
     });
     serde_json::to_writer_pretty(&mut w, &doc)?;
@@ -204,8 +289,22 @@ mod tests {
                 [252, 376],
                 [1.16, 0.0, 580_465.16, 0.0, -1.16, 4_504_907.56],
             )),
+            bands: vec![RasterBand {
+                data_type: "float32".into(),
+                nodata: Some(f64::NAN),
+                unit: Some("m".into()),
+            }],
             size: 3,
             sha256: sha256(b"abc"),
+        };
+        let page = StacAsset {
+            key: "report_html".into(),
+            file: "report.html".into(),
+            media_type: "text/html".into(),
+            epsg: None,
+            raster: None,
+            bands: vec![],
+            ..asset.clone()
         };
         let item = StacItem {
             id: "liberty".into(),
@@ -219,7 +318,8 @@ mod tests {
             ]]],
             epsg: 32618,
             properties: Map::new(),
-            assets: vec![asset],
+            assets: vec![asset, page],
+            links: vec![self_link("stac.json")],
         };
         let mut out = Vec::new();
         write_stac_item(&mut out, &item).unwrap();
@@ -239,6 +339,19 @@ mod tests {
         assert_eq!(
             a["file:checksum"],
             "1220ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+        assert_eq!(
+            a["raster:bands"],
+            json!([{ "data_type": "float32", "nodata": "nan", "unit": "m" }])
+        );
+        assert!(v["assets"]["report_html"].get("raster:bands").is_none());
+        assert!(v["stac_extensions"]
+            .as_array()
+            .unwrap()
+            .contains(&json!(RASTER_EXTENSION)));
+        assert_eq!(
+            v["links"],
+            json!([{ "rel": "self", "href": "./stac.json", "type": "application/geo+json" }])
         );
         assert_eq!(rfc3339_utc(951_782_400), "2000-02-29T00:00:00Z");
     }
