@@ -29,6 +29,10 @@ fn an_absolute_scene_path_leaves_no_local_path_in_any_product() {
     let mut needles = spellings(&scene);
     needles.extend(spellings(h.root()));
     needles.extend(spellings(&repo_root()));
+    // A path of a few characters (a checkout at `/src`) could turn up by chance in the base64
+    // of report.html's pictures: only paths long enough to mean the folder are looked for.
+    needles.retain(|n| n.len() >= 8);
+    assert!(needles.len() >= 2, "{needles:?}");
     let files = common::files_below(&out);
     let text_ext = [
         ".json", ".geojson", ".html", ".qgs", ".qml", ".xml", ".prj", ".txt", ".csv", ".pgw",
