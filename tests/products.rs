@@ -3,6 +3,10 @@
 //! (`.ci/run` installs Debian's gdal-bin so they run in CI).
 
 mod common;
+#[path = "products/leaks.rs"]
+mod leaks;
+#[path = "products/stac.rs"]
+mod stac;
 
 use atoll::coastline::check_valid;
 use atoll::geodesy::lonlat_polygon_to_enu;
@@ -280,6 +284,26 @@ fn gdal_reads_the_rasters_on_the_right_utm_grid() {
                 "{name}: band description"
             );
         }
+        // The heights' vertical CRS, EGM96 height (GDAL reports the compound CRS on request).
+        let args = ["--config", "GTIFF_REPORT_COMPD_CS", "YES", "-json"];
+        let text = gdal("gdalinfo", &[&args[..], &[path.to_str().unwrap()]].concat()).unwrap();
+        let compound: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let wkt = compound["coordinateSystem"]["wkt"]
+            .as_str()
+            .unwrap_or_default();
+        if name == "heightmap.tif" {
+            assert!(
+                wkt.starts_with("COMPOUNDCRS[\"WGS 84 / UTM zone 18N + EGM96 height\"")
+                    && wkt.contains("VERTCRS[\"EGM96 height\"")
+                    && wkt.contains("ID[\"EPSG\",5773]"),
+                "{name}: {wkt}"
+            );
+        } else {
+            assert!(
+                wkt.starts_with("PROJCRS[") && !wkt.contains("VERTCRS"),
+                "{name}: no vertical CRS: {wkt}"
+            );
+        }
         match name {
             "heightmap.tif" => {
                 assert_eq!(structure["PREDICTOR"], "3", "floating-point predictor");
@@ -365,7 +389,7 @@ fn ogr_reads_the_coastline_in_crs84() {
 }
 
 #[test]
-fn names_world_file_and_stac_item() {
+fn names_and_world_file() {
     let (scene, out) = clean_run();
     let report = read_json(&out.join("report.json"));
     let coast = read_json(&out.join("coastline.geojson"));
@@ -377,10 +401,11 @@ fn names_world_file_and_stac_item() {
     let len = props["coastline_length_m"].as_f64().unwrap();
     assert!((len / report["coastline"]["length_m"].as_f64().unwrap() - 1.0).abs() < 1e-9);
     assert!(report["coastline"]["planar_perimeter_m"].as_f64().unwrap() > 0.0);
-    // The scene folder, not its reconstruction subfolder.
-    assert_eq!(props["source_scene"], scene.display().to_string());
+    // The scene folder's name, not its reconstruction subfolder's (nor its path: see leaks.rs).
+    let name = scene.file_name().unwrap().to_str().unwrap();
+    assert_eq!(props["source_scene"], name);
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    let subtitle = format!("from scene <strong>{}</strong>", scene.display());
+    let subtitle = format!("from scene <strong>{name}</strong>");
     assert!(
         html.contains(&subtitle),
         "report.html names the scene folder"
@@ -405,6 +430,24 @@ fn names_world_file_and_stac_item() {
         let tif_info: serde_json::Value =
             serde_json::from_str(&gdal("gdalinfo", &["-json", tif.to_str().unwrap()]).unwrap())
                 .unwrap();
+        // Its CRS from heightmap.png.aux.xml (GDAL reads no .prj beside a PNG), the world file
+        // placing it.
+        let wkt = info["coordinateSystem"]["wkt"].as_str().unwrap_or_default();
+        assert!(
+            wkt.starts_with("PROJCRS[\"WGS 84 / UTM zone 18N\"")
+                && wkt.contains("ID[\"EPSG\",32618]"),
+            "heightmap.png has the products' CRS: {wkt:?}"
+        );
+        let read: Vec<&str> = info["files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f.as_str().unwrap().rsplit('/').next().unwrap())
+            .collect();
+        assert!(
+            read.contains(&"heightmap.png.aux.xml") && read.contains(&"heightmap.pgw"),
+            "{read:?}"
+        );
         let (a, b) = (
             info["geoTransform"].clone(),
             tif_info["geoTransform"].clone(),
@@ -417,72 +460,6 @@ fn names_world_file_and_stac_item() {
             );
         }
     }
-
-    // stac.json: STAC 1.0.0 with the projection extension; every product is an asset whose
-    // checksum is the SHA2-256 multihash of the file.
-    let stac = read_json(&out.join("stac.json"));
-    assert_eq!(stac["stac_version"], "1.0.0");
-    assert_eq!(stac["type"], "Feature");
-    assert!(stac["stac_extensions"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .any(|e| e.as_str().unwrap().contains("/projection/")));
-    assert_eq!(stac["properties"]["proj:epsg"], 32618);
-    assert!(stac["properties"]["datetime"]
-        .as_str()
-        .unwrap()
-        .ends_with('Z'));
-    let assets = stac["assets"].as_object().unwrap();
-    let mut described: Vec<String> = assets
-        .values()
-        .map(|a| {
-            a["href"]
-                .as_str()
-                .unwrap()
-                .trim_start_matches("./")
-                .to_string()
-        })
-        .collect();
-    described.sort();
-    let mut files: Vec<String> = common::files_below(out)
-        .into_iter()
-        .filter(|f| f != "stac.json")
-        .collect();
-    files.sort();
-    assert_eq!(
-        described, files,
-        "every file but stac.json itself is an asset"
-    );
-    for a in assets.values() {
-        let file = out.join(a["href"].as_str().unwrap().trim_start_matches("./"));
-        let bytes = std::fs::read(&file).unwrap();
-        let want = format!("1220{}", hex_sha256(&bytes));
-        assert_eq!(a["file:checksum"], want.as_str(), "{}", file.display());
-        assert_eq!(a["file:size"], bytes.len());
-        assert!(a["type"].as_str().is_some_and(|t| !t.is_empty()));
-        assert!(!a["roles"].as_array().unwrap().is_empty());
-    }
-    assert_eq!(assets["heightmap"]["proj:epsg"], 32618);
-    assert_eq!(assets["coastline"]["proj:epsg"], 4326);
-    let rows = report["products"]["rows"].as_u64().unwrap();
-    assert_eq!(assets["heightmap"]["proj:shape"][0], rows);
-    // An independent checksum where sha256sum is installed.
-    let laz = out.join("island.laz");
-    if let Some(text) = external("sha256sum", &[laz.to_str().unwrap()], "GNU coreutils") {
-        let digest = text.split_whitespace().next().unwrap();
-        assert_eq!(
-            assets["points"]["file:checksum"],
-            format!("1220{digest}").as_str()
-        );
-    }
-}
-
-fn hex_sha256(bytes: &[u8]) -> String {
-    atoll::io::stac::sha256(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// The shipped sample (with floaters and depth noise): outlier removal keeps the point cloud and

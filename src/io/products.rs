@@ -1,5 +1,6 @@
 //! The GIS product files of a run, encoded from the georeferencing stage's [`Products`]:
-//! `coastline.geojson`, the projected GeoTIFFs (UTM zone by default), the PNG preview and its world file, the LAZ cloud,
+//! `coastline.geojson`, the projected GeoTIFFs (UTM zone by default), the PNG preview with its
+//! world file and GDAL auxiliary file (its CRS), the LAZ cloud,
 //! `report.html`, the QGIS styles beside the layers and the QGIS project `atoll.qgs`, and the
 //! STAC Item `stac.json` describing them all (with `report.json`), written through a
 //! [`StagedOutput`]. Nothing is computed here: every figure comes from the [`Measurement`] and
@@ -9,7 +10,7 @@ use crate::georef::Products;
 use crate::io::coastline_geojson::{
     write_coastline_geojson, CoastlineCollectionMeta, CoastlineFeature, CoastlineGeojsonConfig,
 };
-use crate::io::geotiff::{encode_geotiff, GeoRaster, GeoTiffError};
+use crate::io::geotiff::{encode_geotiff, GeoRaster, GeoTiffError, Vertical};
 use crate::io::html::{
     default_method_notes, write_report_html, HtmlConfig, HtmlMap, HtmlReport, MapExtent,
 };
@@ -23,20 +24,23 @@ use crate::io::qgis::{
     QgisError, QgisProject, Style,
 };
 use crate::io::report::ATOLL_VERSION;
-use crate::io::stac::{rfc3339_utc, sha256, write_stac_item, StacAsset, StacItem};
-use crate::io::world_file::write_world_file;
+use crate::io::stac::{
+    rfc3339_utc, self_link, sha256, write_stac_item, RasterBand, StacAsset, StacItem,
+};
+use crate::io::world_file::{write_pam_srs, write_world_file};
 use crate::measure::Measurement;
 use geo::CoordsIter;
 
 /// The product files, in the order they are written (`orthophoto.tif` only when the cloud has
 /// colours: see [`product_files`]); `stac.json` is written last, after `report.json`.
-pub const PRODUCT_FILES: [&str; 13] = [
+pub const PRODUCT_FILES: [&str; 14] = [
     "coastline.geojson",
     "heightmap.tif",
     "footprint.tif",
     "orthophoto.tif",
     "heightmap.png",
     "heightmap.pgw",
+    "heightmap.png.aux.xml",
     "island.laz",
     "report.html",
     "coastline.qml",
@@ -123,7 +127,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
         ),
         "heightmap.png" => (
             "heightmap_preview",
-            "Grayscale height preview (placed by heightmap.pgw)",
+            "Grayscale height preview (placed by heightmap.pgw, CRS in heightmap.png.aux.xml)",
             "image/png",
             &["overview"],
             projected,
@@ -133,6 +137,14 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "heightmap_world_file",
             "World file of heightmap.png",
             "text/plain",
+            &["metadata"],
+            projected,
+            false,
+        ),
+        "heightmap.png.aux.xml" => (
+            "heightmap_preview_crs",
+            "CRS of heightmap.png (GDAL auxiliary file, WKT)",
+            "application/xml",
             &["metadata"],
             projected,
             false,
@@ -260,13 +272,32 @@ impl WrittenProducts {
             roles: roles.iter().map(|r| r.to_string()).collect(),
             epsg,
             raster: raster.then_some(([g.rows, g.cols], transform)),
+            bands: raster_bands(file),
             size: bytes.len() as u64,
             sha256: sha256(bytes),
         });
     }
 }
 
-/// Writes `stac.json`: a STAC 1.0.0 Item of every file recorded in `written`.
+/// The bands of a GeoTIFF product as it is encoded (`encode_rasters`): Float32 heights in
+/// metres with NaN as nodata, a uint8 footprint, uint8 red, green, blue and alpha; none for
+/// other files (the PNG preview is a picture, not data).
+fn raster_bands(file: &str) -> Vec<RasterBand> {
+    let band = |data_type: &str, nodata: Option<f64>, unit: Option<&str>| RasterBand {
+        data_type: data_type.into(),
+        nodata,
+        unit: unit.map(str::to_string),
+    };
+    match file {
+        "heightmap.tif" => vec![band("float32", Some(f64::NAN), Some("m"))],
+        "footprint.tif" => vec![band("uint8", None, None)],
+        "orthophoto.tif" => vec![band("uint8", None, None); 4],
+        _ => Vec::new(),
+    }
+}
+
+/// Writes `stac.json`: a STAC 1.0.0 Item of every file recorded in `written`, linking to
+/// itself.
 pub fn write_stac(
     output: &mut StagedOutput,
     m: &Measurement,
@@ -333,6 +364,7 @@ pub fn write_stac(
         epsg: p.epsg(),
         properties,
         assets: written.assets.clone(),
+        links: vec![self_link("stac.json")],
     };
     output.write("stac.json", |w| write_stac_item(w, &item))
 }
@@ -430,6 +462,9 @@ pub fn write_products(
     written.put_with(output, p, "heightmap.pgw", |w| {
         write_world_file(w, &r.height_m.spec)
     })?;
+    written.put_with(output, p, "heightmap.png.aux.xml", |w| {
+        write_pam_srs(w, &p.crs().wkt())
+    })?;
     let laz = laz.map_err(WriteProductsError::Las)?;
     written.put(output, p, "island.laz", &laz)?;
     let (ortho_png, height_png) = (encoded.ortho_png, encoded.height_png);
@@ -520,7 +555,15 @@ fn encode_rasters(p: &Products) -> Result<EncodedRasters, WriteProductsError> {
         || {
             let words = [height_words(p.sea_level.height_m)];
             let words: [&str; 1] = [words[0].as_str()];
-            let heights = GeoRaster::heights(&r.height_m, epsg).described(&words);
+            // EGM96 height (EPSG:5773) at the GES datum, else the water level it lies above.
+            let vertical = if p.sea_level.height_m == 0.0 {
+                Vertical::Epsg(5773)
+            } else {
+                Vertical::UserDefined(words[0])
+            };
+            let heights = GeoRaster::heights(&r.height_m, epsg)
+                .described(&words)
+                .with_vertical(vertical);
             let heights_tif = tiff("heightmap.tif", heights)?;
             let footprint = GeoRaster::mask(&r.footprint, epsg)
                 .described(&["island footprint (1 inside the coastline, 0 outside)"]);
