@@ -322,9 +322,9 @@ fn masks_listed_some_frames_off_for_half_the_sequence_are_refused() {
     names.sort();
     let bytes: Vec<Vec<u8>> = names.iter().map(|p| std::fs::read(p).unwrap()).collect();
     let (n, half) = (names.len(), names.len() / 2);
-    for i in half..n {
+    for (i, name) in names.iter().enumerate().skip(half) {
         let from = half + (i - half + 5) % (n - half);
-        std::fs::write(&names[i], &bytes[from]).unwrap();
+        std::fs::write(name, &bytes[from]).unwrap();
     }
     let started = std::time::Instant::now();
     let r = run(&h, &scene, &[]);
