@@ -369,6 +369,9 @@ pub struct MaskFiles {
     threshold: MaskThreshold,
     /// How the files hold the masks.
     layout: Layout,
+    /// The prompt each frame's instance was last picked at (`MaskSource::mask_at`), so that
+    /// a later `MaskSource::mask` (the shore's views, the frame check) picks the same one.
+    prompts: std::sync::Arc<std::sync::Mutex<std::collections::HashMap<usize, [f64; 2]>>>,
     /// The first mask's size, from its header, read once (`None` when it has none).
     first_size: OnceLock<Option<(u32, u32)>>,
 }
@@ -407,6 +410,7 @@ impl MaskFiles {
             paths,
             threshold: MaskThreshold::default(),
             layout: Layout::Images,
+            prompts: Default::default(),
             first_size: OnceLock::new(),
         }
     }
@@ -555,7 +559,12 @@ impl crate::measure::MaskSource for MaskFiles {
     }
 
     fn mask(&self, index: usize) -> Result<Mask, Box<dyn std::error::Error + Send + Sync>> {
-        self.mask_at(index, None)
+        let remembered = self
+            .prompts
+            .lock()
+            .ok()
+            .and_then(|p| p.get(&index).copied());
+        self.mask_at(index, remembered)
     }
 
     fn mask_at(
@@ -568,6 +577,9 @@ impl crate::measure::MaskSource for MaskFiles {
         }
         if let Layout::Images = self.layout {
             return Ok(self.read_checked(&self.paths[index])?);
+        }
+        if let (Some(p), Ok(mut prompts)) = (prompt, self.prompts.lock()) {
+            prompts.insert(index, p);
         }
         let instances = self.instances(index)?;
         let size = self.first_size();
