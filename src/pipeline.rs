@@ -14,26 +14,25 @@ pub mod atlas;
 pub mod bench;
 pub mod compare;
 pub mod inspect;
+mod loaded;
 pub mod reconstruct;
 pub(crate) mod scene;
 pub mod segment;
 pub mod synth;
 
+pub use loaded::LoadedScene;
 pub use scene::{find_tracking, input_source, InputSource, SceneError, SceneInput};
 
 use crate::align::{AlignError, Centres};
 use crate::georef::{georeference_with_views, GeorefConfig, GeorefError, Products};
-use crate::io::masks::{self, MaskFiles};
 use crate::io::output::{OutputError, ReplacePolicy, StagedOutput};
-use crate::io::pilong::{self, CLOUD_FILE, INTRINSICS_FILE, POSES_FILE};
 use crate::io::products::{write_products, write_stac, ProductsMeta, WriteProductsError};
 use crate::io::report::{
-    read_inference, write_report, InferenceRecord, InferenceReport, InputInfo, Inputs, Report,
-    ReportParts, RunTimings, INFERENCE_FILE,
+    write_report, InferenceRecord, Report, ReportParts, RunTimings, INFERENCE_FILE,
 };
 use crate::io::shown::{folder_name, shown_path};
-use crate::io::{ges, InputError};
-use crate::measure::{measure, MeasureConfig, MeasureError, Measurement, TrackedCamera};
+use crate::io::InputError;
+use crate::measure::{measure, MeasureConfig, MeasureError, Measurement};
 use crate::shore::ShoreViews;
 use crate::stage::Stage;
 use std::path::{Component, Path, PathBuf};
@@ -223,65 +222,29 @@ pub fn measure_scene(
     let start = Instant::now();
     let mut output =
         StagedOutput::create_with(out, config.replace).map_err(RunError::CreateOutput)?;
-    let tracking = ges::read_tracking_file(&inputs.tracking)?;
-    let project = scene::match_tracking_project(
-        &inputs.tracking,
-        &tracking,
-        &config.measure.consistency.project,
-    );
-    if let Some((path, found)) = &project {
-        crate::consistency::project::check_project(found).map_err(|source| {
-            RunError::TrackingShifted {
-                tracking: inputs.tracking.clone(),
-                project: path.clone(),
-                source,
-            }
-        })?;
-    }
-    let reconstruction = pilong::read_reconstruction_dir(&inputs.reconstruction)?;
-    let mut masks_source =
-        MaskFiles::from_dir(&inputs.masks)?.with_threshold(config.mask_threshold);
-    if config.mask_instances {
-        masks_source = masks_source.as_instances();
-    }
-    let mask_paths = masks_source.paths().to_vec();
-    let read_s = start.elapsed().as_secs_f64();
-    log::info!(
-        "read {} frames, {} poses, {} points, {} masks in {read_s:.2} s",
-        tracking.frames.len(),
-        reconstruction.poses.len(),
-        reconstruction.cloud.len(),
-        mask_paths.len()
-    );
-    if let (Some(first), Some(size)) = (mask_paths.first(), masks_source.first_size()) {
-        check_mask_aspect(
-            first,
-            size,
-            (tracking.width, tracking.height),
-            &inputs.tracking,
-        )?;
-    }
-    let tracked: Vec<TrackedCamera> = tracking
-        .frames
-        .iter()
-        .enumerate()
-        .map(|(i, f)| TrackedCamera {
-            position: f.coordinate,
-            rotation_ecef: f.camera_to_ecef(),
-            intrinsics: tracking.intrinsics(i),
-        })
-        .collect();
+    let scene = LoadedScene::read(inputs, config)?;
     let progress = |stage: Stage, done: u64, total: u64| {
         observer.stage(stage);
         if stage == Stage::Vote {
             observer.frames_voted(done, total);
         }
     };
+    let LoadedScene {
+        tracked,
+        poses,
+        intrinsics,
+        cloud,
+        masks: masks_source,
+        project,
+        inputs: input_info,
+        inference,
+        read_s,
+    } = scene;
     let mut m = measure(
         &tracked,
-        &reconstruction.poses,
-        reconstruction.intrinsics.as_deref(),
-        reconstruction.cloud,
+        &poses,
+        intrinsics.as_deref(),
+        cloud,
         &masks_source,
         &config.measure,
         &progress,
@@ -289,21 +252,6 @@ pub fn measure_scene(
     .map_err(|e| place_measure_error(e, inputs))?;
     m.consistency.project = project.map(|(_, found)| found);
     log_measurement(&m);
-    let inference = inference_report(&inputs.reconstruction, &inputs.masks);
-    let scene = inputs.scene_folder();
-    let input_info = Inputs {
-        tracking: input_info(
-            &inputs.tracking,
-            &scene,
-            std::slice::from_ref(&inputs.tracking),
-        ),
-        reconstruction: input_info(
-            &inputs.reconstruction,
-            &scene,
-            &reconstruction_files(&inputs.reconstruction),
-        ),
-        masks: input_info(&inputs.masks, &scene, &mask_paths),
-    };
     // The coastline is the headline's source, so it is traced even when no product is written.
     let t = Instant::now();
     observer.stage(Stage::Contour);
@@ -429,32 +377,6 @@ fn place_measure_error(e: MeasureError, inputs: &ScenePaths) -> RunError {
     }
 }
 
-/// Refuses masks whose aspect ratio differs from the render's `width×height` in the tracking
-/// export (masks may be scaled, so only the ratio is compared, within rounding of the mask size
-/// to whole pixels). `first` is the first mask file; its header alone is read.
-fn check_mask_aspect(
-    first: &Path,
-    (w_m, h_m): (u32, u32),
-    render: (u32, u32),
-    tracking: &Path,
-) -> Result<(), RunError> {
-    if u64::from(w_m) * u64::from(h_m) > masks::MAX_MASK_PIXELS {
-        // Decoding it reports the size limit, naming the file.
-        return Ok(());
-    }
-    if !crate::consistency::aspect_matches((w_m, h_m), render) {
-        return Err(RunError::MaskAspect {
-            mask: first.to_path_buf(),
-            mask_width: w_m,
-            mask_height: h_m,
-            tracking: tracking.to_path_buf(),
-            render_width: render.0,
-            render_height: render.1,
-        });
-    }
-    Ok(())
-}
-
 /// Measures the band where the masks disagree along the traced coastline, records it in the
 /// measurement's consistency, and refuses a band too wide for noise (unless poor masks are
 /// accepted, or a poor alignment was: then the cloud is what is off).
@@ -517,53 +439,6 @@ fn check_split_band(
         );
     }
     Ok(())
-}
-
-/// The inference records that `atoll reconstruct` and `atoll segment` left in the input
-/// folders, if any (an unreadable record is skipped with a warning: it is informative only).
-fn inference_report(reconstruction: &Path, masks: &Path) -> Option<InferenceReport> {
-    let read = |dir: &Path| -> Option<InferenceRecord> {
-        let path = dir.join(INFERENCE_FILE);
-        let file = std::fs::File::open(&path).ok()?;
-        match read_inference(std::io::BufReader::new(file)) {
-            // A record written before models were named as the products name paths.
-            Ok(r) => Some(InferenceRecord {
-                model: shown_path(Path::new(&r.model), None),
-                ..r
-            }),
-            Err(e) => {
-                log::warn!("{}: ignored, not an inference record: {e}", path.display());
-                None
-            }
-        }
-    };
-    let report = InferenceReport {
-        reconstruct: read(reconstruction),
-        segment: read(masks),
-    };
-    (report.reconstruct.is_some() || report.segment.is_some()).then_some(report)
-}
-
-fn reconstruction_files(dir: &Path) -> Vec<PathBuf> {
-    [POSES_FILE, CLOUD_FILE, INTRINSICS_FILE]
-        .iter()
-        .map(|f| dir.join(f))
-        .filter(|p| p.is_file())
-        .collect()
-}
-
-/// `report.json`'s record of one input: its path as [`shown_path`] names it (as given when
-/// relative, else from the scene folder's name down), its size and file count.
-fn input_info(path: &Path, scene: &Path, files: &[PathBuf]) -> InputInfo {
-    InputInfo {
-        path: shown_path(path, Some(scene)),
-        bytes: files
-            .iter()
-            .filter_map(|f| std::fs::metadata(f).ok())
-            .map(|m| m.len())
-            .sum(),
-        files: files.len() as u64,
-    }
 }
 
 /// What a model stage (`reconstruct`, `segment`) ran, for its `inference.json`.
