@@ -277,22 +277,8 @@ pub fn refine_shore(
         });
     }
     let fs = field.spec;
-    let extent_x = fs.cols as f64 * fs.cell_size_m;
-    let extent_y = fs.rows as f64 * fs.cell_size_m;
-    let mut step = cfg
-        .step_m
-        .unwrap_or_else(|| ground_pixel_m(coast, sea_z, views.cameras))
-        .max(cfg.min_step_m);
-    while (extent_x / step).ceil() * (extent_y / step).ceil() > cfg.max_nodes as f64 {
-        step *= 1.25;
-    }
-    let spec = GridSpec {
-        origin_x_m: fs.origin_x_m,
-        origin_y_m: fs.origin_y_m,
-        cell_size_m: step,
-        cols: (extent_x / step).ceil() as usize,
-        rows: (extent_y / step).ceil() as usize,
-    };
+    let spec = probe_spec(&fs, || ground_pixel_m(coast, sea_z, views.cameras), cfg);
+    let step = spec.cell_size_m;
     let band_m = (cfg.band_cells * fs.cell_size_m).max(cfg.min_band_m);
     let traced_land = |x: f64, y: f64| -> bool {
         fs.cell_of(x, y)
@@ -323,59 +309,11 @@ pub fn refine_shore(
     )?;
     let votes: Vec<&[u32]> = tally.votes.chunks_exact(width).collect();
 
-    let mut data: Vec<f32> = (0..spec.len())
-        .into_par_iter()
-        .map(|i| {
-            let [x, y] = spec.cell_centre(i % spec.cols, i / spec.cols);
-            if traced_land(x, y) {
-                1.0
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let mut decided_views = Vec::new();
-    let mut flipped = 0;
-    for (p, v) in probes.iter().zip(&votes) {
-        let (inside, seen) = (v[0], v[1]);
-        if seen < cfg.min_views {
-            continue;
-        }
-        let share = inside as f32 / seen as f32;
-        data[p.node] = share;
-        decided_views.push(seen);
-        if (share >= 0.5) != p.traced_land {
-            flipped += 1;
-        }
-    }
+    let (data, mut decided_views, flipped) =
+        decided_field(&spec, &probes, &votes, &traced_land, cfg.min_views);
     let cell_m2 = step * step;
     let frames_sd_m2 = jackknife_sd(&votes, blocks, cfg.min_views) * cell_m2;
-    let island_at = |share: f64| {
-        votes
-            .iter()
-            .filter(|v| v[1] >= cfg.min_views && f64::from(v[0]) >= share * f64::from(v[1]))
-            .count() as f64
-    };
-    let segmentation_sd_m2 =
-        0.5 * (island_at(0.5 - cfg.share_margin) - island_at(0.5 + cfg.share_margin)) * cell_m2;
-    let perimeter_m: f64 = {
-        use geo::{Euclidean, Length};
-        coast
-            .0
-            .iter()
-            .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
-            .map(|r| r.length::<Euclidean>())
-            .sum()
-    };
-    let (cot_sum, cot_n) = tally
-        .cot
-        .iter()
-        .fold((0.0, 0u64), |(s, n), (fs, fn_)| (s + fs, n + fn_));
-    let mean_cot = if cot_n > 0 {
-        cot_sum / cot_n as f64
-    } else {
-        0.0
-    };
+    let segmentation_sd_m2 = segmentation_sd_probes(&votes, cfg) * cell_m2;
     let median_views = if decided_views.is_empty() {
         0
     } else {
@@ -401,9 +339,101 @@ pub fn refine_shore(
             probes_flipped: flipped,
             frames_sd_m2,
             segmentation_sd_m2,
-            area_per_height_m2_per_m: perimeter_m * mean_cot,
+            area_per_height_m2_per_m: area_per_height_m2_per_m(coast, &tally),
         },
     ))
+}
+
+/// The probes' grid: the field's extent at the ground pixel's step (`ground_pixel_m`, unless the
+/// configuration sets it), coarsened by 1.25 at a time until it has at most `cfg.max_nodes`.
+fn probe_spec(fs: &GridSpec, ground_pixel_m: impl FnOnce() -> f64, cfg: &ShoreConfig) -> GridSpec {
+    let extent_x = fs.cols as f64 * fs.cell_size_m;
+    let extent_y = fs.rows as f64 * fs.cell_size_m;
+    let mut step = cfg
+        .step_m
+        .unwrap_or_else(ground_pixel_m)
+        .max(cfg.min_step_m);
+    while (extent_x / step).ceil() * (extent_y / step).ceil() > cfg.max_nodes as f64 {
+        step *= 1.25;
+    }
+    GridSpec {
+        origin_x_m: fs.origin_x_m,
+        origin_y_m: fs.origin_y_m,
+        cell_size_m: step,
+        cols: (extent_x / step).ceil() as usize,
+        rows: (extent_y / step).ceil() as usize,
+    }
+}
+
+/// The refined field: 1 on traced land, 0 elsewhere, and each probe seen by `min_views` or more
+/// set to its share of views inside a mask. Also the decided probes' view counts and how many
+/// flipped the traced side.
+fn decided_field(
+    spec: &GridSpec,
+    probes: &[Probe],
+    votes: &[&[u32]],
+    traced_land: &(dyn Fn(f64, f64) -> bool + Sync),
+    min_views: u32,
+) -> (Vec<f32>, Vec<u32>, usize) {
+    let mut data: Vec<f32> = (0..spec.len())
+        .into_par_iter()
+        .map(|i| {
+            let [x, y] = spec.cell_centre(i % spec.cols, i / spec.cols);
+            if traced_land(x, y) {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut decided_views = Vec::new();
+    let mut flipped = 0;
+    for (p, v) in probes.iter().zip(votes) {
+        let (inside, seen) = (v[0], v[1]);
+        if seen < min_views {
+            continue;
+        }
+        let share = inside as f32 / seen as f32;
+        data[p.node] = share;
+        decided_views.push(seen);
+        if (share >= 0.5) != p.traced_land {
+            flipped += 1;
+        }
+    }
+    (data, decided_views, flipped)
+}
+
+/// Half the difference of the probes island at a share of 0.5 ∓ the margin: the segmentation's
+/// part of the area's spread, in probes.
+fn segmentation_sd_probes(votes: &[&[u32]], cfg: &ShoreConfig) -> f64 {
+    let island_at = |share: f64| {
+        votes
+            .iter()
+            .filter(|v| v[1] >= cfg.min_views && f64::from(v[0]) >= share * f64::from(v[1]))
+            .count() as f64
+    };
+    0.5 * (island_at(0.5 - cfg.share_margin) - island_at(0.5 + cfg.share_margin))
+}
+
+/// How the area changes with the probes' height: the coast's length times the views' mean
+/// cotangent of elevation, m² per metre.
+fn area_per_height_m2_per_m(coast: &MultiPolygon<f64>, tally: &Tally) -> f64 {
+    use geo::{Euclidean, Length};
+    let perimeter_m: f64 = coast
+        .0
+        .iter()
+        .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
+        .map(|r| r.length::<Euclidean>())
+        .sum();
+    let (cot_sum, cot_n) = tally
+        .cot
+        .iter()
+        .fold((0.0, 0u64), |(s, n), (fs, fn_)| (s + fs, n + fn_));
+    if cot_n > 0 {
+        perimeter_m * (cot_sum / cot_n as f64)
+    } else {
+        0.0
+    }
 }
 
 /// Votes `frame` on every probe that its camera sees from the sea side, into `acc` (island votes,
