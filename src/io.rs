@@ -2,6 +2,7 @@
 //! `Read`, writers over `Write`; the `*_file` helpers attach the path to every error.
 
 pub mod coastline_geojson;
+pub mod copc;
 pub mod esp;
 pub mod frames;
 pub mod geotiff;

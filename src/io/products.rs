@@ -33,7 +33,7 @@ use geo::CoordsIter;
 
 /// The product files, in the order they are written (`orthophoto.tif` only when the cloud has
 /// colours: see [`product_files`]); `stac.json` is written last, after `report.json`.
-pub const PRODUCT_FILES: [&str; 14] = [
+pub const PRODUCT_FILES: [&str; 15] = [
     "coastline.geojson",
     "heightmap.tif",
     "footprint.tif",
@@ -42,6 +42,7 @@ pub const PRODUCT_FILES: [&str; 14] = [
     "heightmap.pgw",
     "heightmap.png.aux.xml",
     "island.laz",
+    "island.copc.laz",
     "report.html",
     "coastline.qml",
     "heightmap.qml",
@@ -58,6 +59,7 @@ pub fn product_files(p: &Products) -> Vec<String> {
     PRODUCT_FILES
         .iter()
         .filter(|f| **f != "orthophoto.tif" || p.rasters.ortho_rgb.is_some())
+        .filter(|f| **f != "island.copc.laz" || !p.rasters.points_xy.is_empty())
         .map(|f| f.to_string())
         .collect()
 }
@@ -153,6 +155,14 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
             "points",
             "Island points, LAS 1.4 LAZ",
             "application/vnd.laszip",
+            &["data"],
+            projected,
+            false,
+        ),
+        "island.copc.laz" => (
+            "points_copc",
+            "Island points, Cloud Optimized Point Cloud (COPC 1.0, LAZ)",
+            "application/vnd.laszip+copc",
             &["data"],
             projected,
             false,
@@ -393,6 +403,9 @@ pub enum WriteProductsError {
     /// The LAZ point cloud could not be encoded.
     #[error("encoding island.laz")]
     Las(#[source] LasError),
+    /// The COPC point cloud could not be encoded.
+    #[error("encoding island.copc.laz")]
+    Copc(#[source] crate::io::copc::CopcError),
     /// The QGIS project could not be written.
     #[error("writing atoll.qgs")]
     Qgis(#[source] QgisError),
@@ -451,7 +464,10 @@ pub fn write_products(
     // The encoders are independent: the LAZ cloud (one thread, the longest) beside the rasters
     // and previews, each file's bytes the same as encoded one after another; the files are
     // staged below in `PRODUCT_FILES` order, and the first failure in that order is reported.
-    let (rasters, laz) = rayon::join(|| encode_rasters(p), || encode_laz(p));
+    let (rasters, (laz, copc)) = rayon::join(
+        || encode_rasters(p),
+        || rayon::join(|| encode_laz(p), || encode_copc_points(p)),
+    );
     let encoded = rasters?;
     written.put(output, p, "heightmap.tif", &encoded.heights_tif)?;
     written.put(output, p, "footprint.tif", &encoded.footprint_tif)?;
@@ -467,6 +483,9 @@ pub fn write_products(
     })?;
     let laz = laz.map_err(WriteProductsError::Las)?;
     written.put(output, p, "island.laz", &laz)?;
+    if let Some(copc) = copc.map_err(WriteProductsError::Copc)? {
+        written.put(output, p, "island.copc.laz", &copc)?;
+    }
     let (ortho_png, height_png) = (encoded.ortho_png, encoded.height_png);
 
     let g = &r.grid;
@@ -600,13 +619,37 @@ fn encode_rasters(p: &Products) -> Result<EncodedRasters, WriteProductsError> {
 /// `island.laz`: the island points of `p` with their colours and ASPRS classes, in the
 /// products' CRS with the sea level as vertical datum (EGM96 height at the GES datum).
 fn encode_laz(p: &Products) -> Result<Vec<u8>, LasError> {
-    let classes: Vec<u8> = p.point_classes.iter().map(|c| c.asprs()).collect();
-    let cloud = LasCloud {
+    let classes = point_classes(p);
+    encode_las(
+        &island_cloud(p, &classes),
+        &las_meta(p),
+        LasCompression::Laz,
+    )
+}
+
+/// `island.copc.laz`: the points of `island.laz` as a COPC octree (`None` without points).
+fn encode_copc_points(p: &Products) -> Result<Option<Vec<u8>>, crate::io::copc::CopcError> {
+    let classes = point_classes(p);
+    crate::io::copc::encode_copc(&island_cloud(p, &classes), &las_meta(p))
+}
+
+/// The island points' ASPRS classes.
+fn point_classes(p: &Products) -> Vec<u8> {
+    p.point_classes.iter().map(|c| c.asprs()).collect()
+}
+
+/// The island points of `p` with their colours and `classes`.
+fn island_cloud<'a>(p: &'a Products, classes: &'a [u8]) -> LasCloud<'a> {
+    LasCloud {
         points_xy: &p.rasters.points_xy,
         colors: p.island_colors.as_deref(),
-        classes: Some(&classes),
-    };
-    let las_meta = LasMeta {
+        classes: Some(classes),
+    }
+}
+
+/// The point clouds' CRS, vertical datum and date.
+fn las_meta(p: &Products) -> LasMeta {
+    LasMeta {
         epsg: p.epsg(),
         vertical: Some(SeaSurface {
             above_msl_m: p.sea_level.height_m,
@@ -614,8 +657,7 @@ fn encode_laz(p: &Products) -> Result<Vec<u8>, LasError> {
             longitude_deg: p.frame.origin.longitude_deg,
         }),
         creation_date: CreationDate::today(),
-    };
-    encode_las(&cloud, &las_meta, LasCompression::Laz)
+    }
 }
 
 /// The QGIS styles beside the layers and `atoll.qgs`, which opens every layer styled (the LAZ
