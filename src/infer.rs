@@ -1,7 +1,7 @@
 //! ONNX Runtime inference through `ort` (loaded at run time, `load-dynamic`): finding the
 //! library, sessions on the CPU or the CUDA execution provider, and the two model signatures
-//! atoll runs — a Pi3-style reconstructor ([`Pi3Model`]) and a binary segmenter
-//! ([`Segmenter`]). This is the only module that uses `ort`; `docs/inference.md` documents the
+//! atoll runs — a Pi3-style reconstructor ([`Pi3Model`]), a binary segmenter
+//! ([`Segmenter`]) and a promptable SAM-family encoder and decoder ([`PromptedSegmenter`]). This is the only module that uses `ort`; `docs/inference.md` documents the
 //! signatures and how to export models.
 //!
 //! The runtime is found through `ORT_DYLIB_PATH`, else the Python `onnxruntime` package
@@ -13,13 +13,15 @@ use std::sync::OnceLock;
 
 mod library;
 mod pi3;
+mod sam;
 mod segmenter;
 mod session;
 
 pub use library::{find_library, LibrarySource, ORT_MINOR_VERSION, PIP_ONNXRUNTIME_VERSION};
 pub use pi3::{Pi3Model, PI3_OUTPUTS};
+pub use sam::{Candidates, Embeddings, PromptedSegmenter};
 pub use segmenter::{Segmenter, SegmenterLogits};
-pub use session::{Model, TensorInfo};
+pub use session::{InputValues, Model, NamedInput, OutputTensor, TensorInfo};
 
 /// Why inference could not run. Each message says what to do.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

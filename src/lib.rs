@@ -34,6 +34,7 @@ pub mod mask;
 pub mod measure;
 pub mod pipeline;
 pub mod plan;
+pub mod prompt;
 pub mod raster;
 pub mod reconstruct;
 pub mod remedy;

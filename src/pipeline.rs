@@ -14,6 +14,7 @@ pub mod atlas;
 pub mod bench;
 pub mod compare;
 pub mod inspect;
+pub mod prompted;
 pub mod reconstruct;
 pub(crate) mod scene;
 pub mod segment;
@@ -591,6 +592,7 @@ pub(crate) fn commit_model_run(
     mut output: StagedOutput,
     run: ModelRun<'_>,
     chunks: Option<Vec<crate::io::report::ChunkRecord>>,
+    prompted: Option<crate::io::report::PromptedRecord>,
 ) -> Result<InferenceRecord, OutputError> {
     let total_ms = run.model_s * 1e3;
     let record = InferenceRecord {
@@ -605,6 +607,7 @@ pub(crate) fn commit_model_run(
         total_ms,
         per_frame_ms: total_ms / run.frames.max(1) as f64,
         chunks,
+        prompted,
     };
     output.write(INFERENCE_FILE, |w| {
         crate::io::report::write_inference(w, &record)

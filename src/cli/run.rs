@@ -4,13 +4,16 @@
 //! A scene with frames (`footage/frames/`) and ONNX models but no `reconstruction/` or no
 //! `masks/` gets them made first: `atoll reconstruct` into `DIR/reconstruction/` and `atoll
 //! segment` into `DIR/masks/` (never into the scene). Models come from `--reconstruct-model` and
-//! `--segment-model`, else `SCENE/models/reconstruct.onnx` and `SCENE/models/segment.onnx`.
+//! `--segment-model`, else `SCENE/models/reconstruct.onnx` and `SCENE/models/segment.onnx`; with
+//! `--segment-encoder` and `--segment-decoder` the masks come from a SAM-family pair prompted at
+//! the orbit's point of interest (from the scene's tracking).
 
 use super::measure::{measure_to, MeasureOptions};
 use super::reconstruct::{reconstruct_to, DeviceArg, ReconstructOptions};
-use super::segment::{segment_to, SegmentOptions};
+use super::segment::{segment_prompted_to, segment_to, PromptOptions, SegmentOptions};
 use super::ui::Ui;
 use anyhow::{bail, Context, Result};
+use atoll::pipeline::prompted::PromptedModels;
 use atoll::pipeline::{
     find_tracking, input_source, InputSource, SceneError, SceneInput, ScenePaths,
 };
@@ -33,6 +36,20 @@ pub struct RunArgs {
     /// (default: SCENE/models/segment.onnx).
     #[arg(long, value_name = "MODEL.onnx")]
     pub segment_model: Option<PathBuf>,
+    /// SAM-family image encoder, used instead of --segment-model when the scene has frames
+    /// but no masks/ (with --segment-decoder).
+    #[arg(
+        long,
+        value_name = "ENC.onnx",
+        conflicts_with = "segment_model",
+        requires = "segment_decoder"
+    )]
+    pub segment_encoder: Option<PathBuf>,
+    /// SAM-family mask decoder, prompted at the orbit's point of interest.
+    #[arg(long, value_name = "DEC.onnx", requires = "segment_encoder")]
+    pub segment_decoder: Option<PathBuf>,
+    #[command(flatten)]
+    pub prompt: PromptOptions,
     /// Where the models run.
     #[arg(long, value_enum, default_value_t = DeviceArg::Cpu)]
     pub device: DeviceArg,
@@ -84,13 +101,26 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
     let masks = stage_input(
         &args,
         SceneInput::Masks,
-        args.segment_model.as_deref(),
+        args.segment_encoder
+            .as_deref()
+            .or(args.segment_model.as_deref()),
         |frames, model, out| {
             let options = SegmentOptions {
                 device: args.device,
                 ..SegmentOptions::default()
             };
-            segment_to(frames, model, out, &options, ui).map(|_| ())
+            match &args.segment_decoder {
+                Some(decoder) => {
+                    let models = PromptedModels {
+                        encoder: model,
+                        decoder,
+                        tracking: &tracking,
+                    };
+                    segment_prompted_to(frames, &models, out, &options, &args.prompt, ui)
+                        .map(|_| ())
+                }
+                None => segment_to(frames, model, out, &options, ui).map(|_| ()),
+            }
         },
     )?;
     let inputs = ScenePaths {

@@ -1,5 +1,7 @@
 //! `atoll segment --frames DIR --model MODEL.onnx --out DIR`: a binary segmentation ONNX model
-//! run on every frame, one island mask PNG per frame (named after the frame) in `--out`.
+//! run on every frame, one island mask PNG per frame (named after the frame) in `--out`; or
+//! `--encoder ENC.onnx --decoder DEC.onnx --tracking TRACKING.json`: a SAM-family pair prompted
+//! at the projection of the orbit's point of interest.
 
 use super::reconstruct::DeviceArg;
 use super::ui::Ui;
@@ -7,7 +9,9 @@ use super::{parse_size, UsageError};
 use anyhow::Result;
 use atoll::infer::SessionConfig;
 use atoll::io::report::InferenceRecord;
+use atoll::pipeline::prompted::{segment_prompted_folder, PromptedModels};
 use atoll::pipeline::segment::segment_folder;
+use atoll::prompt::PromptConfig;
 use atoll::segment::SegmentConfig;
 use std::path::{Path, PathBuf};
 
@@ -18,13 +22,57 @@ pub struct SegmentArgs {
     #[arg(long, value_name = "DIR")]
     pub frames: PathBuf,
     /// Binary segmentation ONNX model: image 1×3×H×W in, logits out (docs/inference.md).
-    #[arg(long, value_name = "MODEL.onnx")]
-    pub model: PathBuf,
+    #[arg(long, value_name = "MODEL.onnx", required_unless_present = "encoder")]
+    pub model: Option<PathBuf>,
+    /// SAM-family image encoder (SAM, SAM 2 or EfficientSAM export; docs/inference.md).
+    #[arg(long, value_name = "ENC.onnx", conflicts_with = "model", requires_all = ["decoder", "tracking"])]
+    pub encoder: Option<PathBuf>,
+    /// SAM-family mask decoder, prompted at the orbit's point of interest.
+    #[arg(long, value_name = "DEC.onnx", requires = "encoder")]
+    pub decoder: Option<PathBuf>,
+    /// GES tracking JSON of the frames, for the prompt (with --encoder).
+    #[arg(long, value_name = "TRACKING.json", requires = "encoder")]
+    pub tracking: Option<PathBuf>,
     /// Output mask folder (created when missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     #[command(flatten)]
     pub options: SegmentOptions,
+    #[command(flatten)]
+    pub prompt: PromptOptions,
+}
+
+/// Prompting of a SAM-family encoder and decoder (`atoll segment --encoder`, `atoll run
+/// --segment-encoder`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct PromptOptions {
+    /// Flag and warn about frames whose best mask's predicted IoU is below this.
+    #[arg(long, default_value_t = PromptConfig::default().min_score, value_name = "IOU")]
+    pub prompt_min_score: f32,
+    /// Also prompt negative points near the frame's corners (sea in an island orbit).
+    #[arg(long)]
+    pub prompt_border_negatives: bool,
+}
+
+impl Default for PromptOptions {
+    fn default() -> Self {
+        PromptOptions {
+            prompt_min_score: PromptConfig::default().min_score,
+            prompt_border_negatives: false,
+        }
+    }
+}
+
+impl PromptOptions {
+    fn config(&self, threshold_logit: f32) -> Result<PromptConfig, UsageError> {
+        let cfg = PromptConfig {
+            min_score: self.prompt_min_score,
+            border_negatives: self.prompt_border_negatives,
+            threshold_logit,
+        };
+        cfg.validate().map_err(|e| UsageError(e.to_string()))?;
+        Ok(cfg)
+    }
 }
 
 /// Tuning of `atoll segment`.
@@ -106,7 +154,30 @@ impl SegmentOptions {
 
 /// Runs `atoll segment`.
 pub fn run(args: SegmentArgs, ui: &Ui) -> Result<()> {
-    let record = segment_to(&args.frames, &args.model, &args.out, &args.options, ui)?;
+    let record = match (&args.encoder, &args.decoder, &args.tracking, &args.model) {
+        (Some(encoder), Some(decoder), Some(tracking), _) => {
+            let models = PromptedModels {
+                encoder,
+                decoder,
+                tracking,
+            };
+            segment_prompted_to(
+                &args.frames,
+                &models,
+                &args.out,
+                &args.options,
+                &args.prompt,
+                ui,
+            )?
+        }
+        (_, _, _, Some(model)) => segment_to(&args.frames, model, &args.out, &args.options, ui)?,
+        _ => {
+            return Err(UsageError(
+                "give --model MODEL.onnx, or --encoder, --decoder and --tracking".to_string(),
+            )
+            .into())
+        }
+    };
     ui.say(&format!(
         "segmented {} frames: {:.1} ms per frame on {}; masks in {}",
         record.frames,
@@ -115,6 +186,15 @@ pub fn run(args: SegmentArgs, ui: &Ui) -> Result<()> {
         args.out.display()
     ));
     Ok(())
+}
+
+fn session_config(options: &SegmentOptions) -> Result<SessionConfig> {
+    let session = SessionConfig {
+        device: options.device.device(),
+        threads: options.threads,
+    };
+    session.validate().map_err(super::bad_setting)?;
+    Ok(session)
 }
 
 /// Segments every frame of `frames` with `model` into mask PNGs in `out`, with a progress bar;
@@ -127,12 +207,26 @@ pub fn segment_to(
     ui: &Ui,
 ) -> Result<InferenceRecord> {
     let cfg = options.config()?;
-    let session = SessionConfig {
-        device: options.device.device(),
-        threads: options.threads,
-    };
-    session.validate().map_err(super::bad_setting)?;
+    let session = session_config(options)?;
     Ok(ui.with_progress("segmenting", |progress| {
         segment_folder(frames, model_path, out, &cfg, &session, progress)
+    })?)
+}
+
+/// Segments every frame of `frames` with a SAM-family encoder and decoder prompted at the
+/// orbit's point of interest into mask PNGs in `out`, with a progress bar; returns the
+/// inference record also written there as `inference.json`.
+pub fn segment_prompted_to(
+    frames: &Path,
+    models: &PromptedModels<'_>,
+    out: &Path,
+    options: &SegmentOptions,
+    prompt: &PromptOptions,
+    ui: &Ui,
+) -> Result<InferenceRecord> {
+    let cfg = prompt.config(options.threshold)?;
+    let session = session_config(options)?;
+    Ok(ui.with_progress("segmenting (prompted)", |progress| {
+        segment_prompted_folder(frames, models, out, &cfg, &session, progress)
     })?)
 }

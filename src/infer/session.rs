@@ -27,6 +27,28 @@ pub struct OutputTensor {
     pub data: Vec<f32>,
 }
 
+/// Values of one named model input, in the element type the model declares.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InputValues {
+    /// float32 values.
+    F32(Vec<f32>),
+    /// int64 values.
+    I64(Vec<i64>),
+    /// int32 values.
+    I32(Vec<i32>),
+}
+
+/// One named input of [`Model::run_inputs`]: dimensions and row-major values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedInput {
+    /// The model's input name.
+    pub name: String,
+    /// Dimensions.
+    pub dims: Vec<usize>,
+    /// Row-major values.
+    pub values: InputValues,
+}
+
 /// A loaded model.
 pub struct Model {
     session: Session,
@@ -165,6 +187,51 @@ impl Model {
             path: self.path.clone(),
             problem,
         }
+    }
+
+    /// Runs the model on several named inputs of mixed element types and returns the float
+    /// outputs named in `wanted`, in that order.
+    pub fn run_inputs(
+        &mut self,
+        inputs: Vec<NamedInput>,
+        wanted: &[&str],
+    ) -> Result<Vec<OutputTensor>, InferError> {
+        let path = self.path.clone();
+        let run_err = |reason: String| InferError::Run {
+            path: path.clone(),
+            reason,
+        };
+        let session = &mut self.session;
+        let result = guarded(|| -> Result<Vec<OutputTensor>, InferError> {
+            let mut feed: Vec<(String, ort::value::DynValue)> = Vec::with_capacity(inputs.len());
+            for input in inputs {
+                let dims = input.dims;
+                let value = match input.values {
+                    InputValues::F32(v) => Tensor::from_array((dims, v)).map(|t| t.into_dyn()),
+                    InputValues::I64(v) => Tensor::from_array((dims, v)).map(|t| t.into_dyn()),
+                    InputValues::I32(v) => Tensor::from_array((dims, v)).map(|t| t.into_dyn()),
+                }
+                .map_err(|e| run_err(format!("input {:?}: {e}", input.name)))?;
+                feed.push((input.name, value));
+            }
+            let outputs = session.run(feed).map_err(|e| run_err(e.to_string()))?;
+            wanted
+                .iter()
+                .map(|name| {
+                    let value = outputs
+                        .get(*name)
+                        .ok_or_else(|| run_err(format!("no output named {name:?}")))?;
+                    let (shape, values) = value
+                        .try_extract_tensor::<f32>()
+                        .map_err(|e| run_err(format!("output {name:?}: {e}")))?;
+                    Ok(OutputTensor {
+                        dims: shape.iter().copied().collect(),
+                        data: values.to_vec(),
+                    })
+                })
+                .collect()
+        });
+        result.map_err(run_err)?
     }
 
     /// Runs the model on one float input of shape `dims` (row-major `data`) and returns the

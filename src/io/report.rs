@@ -619,6 +619,47 @@ pub struct InferenceRecord {
     /// Chunk merging, for `reconstruct`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chunks: Option<Vec<ChunkRecord>>,
+    /// The prompts and scores of a promptable (SAM-family) `segment`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prompted: Option<PromptedRecord>,
+}
+
+/// A promptable segmentation run: which graphs, and each frame's prompt and score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PromptedRecord {
+    /// `sam`, `sam2` or `efficientsam`.
+    pub family: String,
+    /// The encoder file, named as [`InferenceRecord::model`] is.
+    pub encoder: String,
+    /// The decoder file, likewise.
+    pub decoder: String,
+    /// The orbit's point of interest, ENU metres east and north of the tracking's origin.
+    pub point_of_interest_enu_m: [f64; 2],
+    /// Frames whose best score is below this are flagged `low_score`.
+    pub min_score: f32,
+    /// Frames flagged `low_score`.
+    pub low_score_frames: u64,
+    /// One record per frame, in frame order.
+    pub frames: Vec<PromptedFrame>,
+}
+
+/// One frame's prompt and the chosen mask's score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PromptedFrame {
+    /// The frame's file name.
+    pub frame: String,
+    /// The positive point, frame pixels (continuous: pixel centres at +0.5).
+    pub prompt_px: [f64; 2],
+    /// Negative points sent with it, frame pixels.
+    pub negatives: usize,
+    /// The chosen (best-scored) candidate's index among the decoder's masks.
+    pub candidate: usize,
+    /// Its predicted IoU.
+    pub score: f32,
+    /// Whether the score is below `min_score`.
+    pub low_score: bool,
+    /// Island pixels in the mask.
+    pub island_px: u64,
 }
 
 /// The inference stages that made a measurement's inputs.
@@ -637,7 +678,7 @@ pub struct InferenceReport {
 /// let r = InferenceRecord {
 ///     stage: "segment".into(), model: "m.onnx".into(), device: "cpu".into(),
 ///     onnxruntime: "1.22.1".into(), frames: 2, runs: 2, input_width: 56, input_height: 28,
-///     total_ms: 3.0, per_frame_ms: 1.5, chunks: None,
+///     total_ms: 3.0, per_frame_ms: 1.5, chunks: None, prompted: None,
 /// };
 /// let mut out = Vec::new();
 /// write_inference(&mut out, &r).unwrap();

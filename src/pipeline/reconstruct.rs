@@ -213,5 +213,5 @@ pub fn reconstruct_folder(
         input_size: (mw, mh),
         model_s,
     };
-    Ok(commit_model_run(output, run, Some(chunks))?)
+    Ok(commit_model_run(output, run, Some(chunks), None)?)
 }

@@ -43,22 +43,11 @@ pub enum SegmentRunError {
     Output(#[from] OutputError),
 }
 
-/// Segments every frame of `frames` with `model_path` into mask PNGs in `out` (one per frame, at
-/// the frame's size, named after it; all land together or none); returns the inference record
-/// also written there as `inference.json`. `progress` gets (frames done, frames in all).
-pub fn segment_folder(
-    frames: &Path,
-    model_path: &Path,
-    out: &Path,
-    cfg: &SegmentConfig,
-    session: &SessionConfig,
-    progress: &dyn Fn(u64, u64),
-) -> Result<InferenceRecord, SegmentRunError> {
-    let paths = list_frames(frames)?;
-    let (fw, fh) = frames_size(&paths)?;
+/// The mask file name of every frame (`<stem>.png`); two frames of one stem are an error.
+pub(crate) fn mask_names(paths: &[PathBuf]) -> Result<Vec<String>, SegmentRunError> {
     let mut names = HashSet::new();
     let mut mask_names = Vec::with_capacity(paths.len());
-    for p in &paths {
+    for p in paths {
         let stem = p
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -72,6 +61,23 @@ pub fn segment_folder(
         }
         mask_names.push(name);
     }
+    Ok(mask_names)
+}
+
+/// Segments every frame of `frames` with `model_path` into mask PNGs in `out` (one per frame, at
+/// the frame's size, named after it; all land together or none); returns the inference record
+/// also written there as `inference.json`. `progress` gets (frames done, frames in all).
+pub fn segment_folder(
+    frames: &Path,
+    model_path: &Path,
+    out: &Path,
+    cfg: &SegmentConfig,
+    session: &SessionConfig,
+    progress: &dyn Fn(u64, u64),
+) -> Result<InferenceRecord, SegmentRunError> {
+    let paths = list_frames(frames)?;
+    let (fw, fh) = frames_size(&paths)?;
+    let mask_names = mask_names(&paths)?;
     let mut model = Segmenter::load(model_path, session)?;
     let (mw, mh) = cfg
         .input_size
@@ -114,5 +120,5 @@ pub fn segment_folder(
         input_size: (mw, mh),
         model_s,
     };
-    Ok(commit_model_run(output, run, None)?)
+    Ok(commit_model_run(output, run, None, None)?)
 }
