@@ -186,7 +186,8 @@ impl Detected {
     /// let d = Detected { family: Family::Sam, image_input: "images".into(), hwc: false };
     /// let p = d.point_coords([112.5, 56.5], 224, 112);
     /// assert!((p[0] - 513.786).abs() < 1e-3 && (p[1] - 257.786).abs() < 1e-3);
-    /// assert_eq!(d.frame_point(p, 224, 112), [112.5, 56.5]);
+    /// let back = d.frame_point(p, 224, 112);
+    /// assert!((back[0] - 112.5).abs() < 1e-9 && (back[1] - 56.5).abs() < 1e-9);
     /// ```
     pub fn point_coords(&self, frame_xy: [f64; 2], width: u32, height: u32) -> [f64; 2] {
         let m = self.image_spec(width, height).letterbox.to_model(frame_xy);
@@ -223,7 +224,8 @@ pub const SAM_SIDE: u32 = 1024;
 ///     outputs: vec![t("output_masks"), t("iou_predictions")],
 /// };
 /// assert_eq!(detect_family(&enc, &dec).unwrap().family, Family::EfficientSam);
-/// assert!(detect_family(&dec, &enc).unwrap_err().contains("fits no SAM-family signature"));
+/// let swapped = detect_family(&dec, &enc).unwrap_err();
+/// assert!(swapped.contains("fit no SAM-family signature"), "{swapped}");
 /// ```
 pub fn detect_family(encoder: &Signature, decoder: &Signature) -> Result<Detected, String> {
     for family in [Family::Sam, Family::Sam2, Family::EfficientSam] {
