@@ -18,6 +18,10 @@ helper API only (no training, no torch) so that their outputs are known function
 - segment_green.onnx, a binary segmenter. Input `image` 1×3×H×W in [0, 1], output `logits`
   1×1×H×W = 20·(green − blue): island where green exceeds blue.
 - bad_rank.onnx: input of rank 3 (3×H×W), for the error test.
+- sam_encoder.onnx / sam_encoder_hwc.onnx / sam_decoder.onnx, sam2_encoder.onnx /
+  sam2_decoder.onnx, efficient_sam_vitt_encoder.onnx / efficient_sam_vitt_decoder.onnx: tiny
+  SAM-family pairs with the public exports' tensor names whose best mask is the green pixels
+  near the first prompt point (tools/sam_models.py).
 
 orbit.json records the pose table, the camera model and the island disc that the tests render
 and measure against.
@@ -30,6 +34,8 @@ import os
 import numpy as np
 import onnx
 from onnx import TensorProto, helper, numpy_helper
+
+import sam_models
 
 OPSET = 17
 IR_VERSION = 8
@@ -303,6 +309,8 @@ def main():
     save(pi3_model(poses, sims, unscale), "pi3_orbit.onnx")
     save(segment_model(), "segment_green.onnx")
     save(bad_rank_model(), "bad_rank.onnx")
+    for name, m in sam_models.all_models():
+        save(m, name)
     orbit = {
         "description": "Truth of pi3_orbit.onnx: camera-to-world poses (row-major 4x4, ENU "
         "metres at origin, OpenCV axes) of the frame whose red channel is index/255; pinhole "
