@@ -38,10 +38,10 @@ pub enum PromptedRunError {
     Frames(#[from] FrameError),
     /// Frame names clash.
     #[error(transparent)]
-    Names(#[from] SegmentRunError),
+    Names(Box<SegmentRunError>),
     /// The tracking could not be read.
     #[error(transparent)]
-    Tracking(#[from] InputError),
+    Tracking(Box<InputError>),
     /// The frames and the tracking disagree on the frame count.
     #[error(
         "{}: {tracked} tracked frames, but {frames} frames in {}; give the tracking of these \
@@ -84,6 +84,18 @@ pub enum PromptedRunError {
     /// The mask folder could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
+}
+
+impl From<SegmentRunError> for PromptedRunError {
+    fn from(e: SegmentRunError) -> Self {
+        PromptedRunError::Names(Box::new(e))
+    }
+}
+
+impl From<InputError> for PromptedRunError {
+    fn from(e: InputError) -> Self {
+        PromptedRunError::Tracking(Box::new(e))
+    }
 }
 
 /// Segments every frame of `frames` with the SAM-family pair of `models` into mask PNGs in
@@ -211,4 +223,12 @@ pub fn segment_prompted_folder(
         model_s,
     };
     Ok(commit_model_run(output, run, None, Some(prompted))?)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_error_stays_small() {
+        assert!(std::mem::size_of::<super::PromptedRunError>() < 128);
+    }
 }
