@@ -223,6 +223,13 @@ impl Products {
         &self.rasters.crs
     }
 
+    /// The height ramp's range, metres: the 2nd and 98th percentile of the height map's cells
+    /// ([`crate::io::height_ramp::display_range`]), `None` without a height. The one range
+    /// `heightmap.png`, `report.html`, the QGIS styles, `report.json` and `stac.json` state.
+    pub fn height_display_range_m(&self) -> Option<[f64; 2]> {
+        crate::io::height_ramp::display_range(&self.rasters.height_m.data)
+    }
+
     /// The EPSG code of [`Products::crs`].
     pub fn epsg(&self) -> u32 {
         // `Crs::for_products` let only CRSs with a code through.

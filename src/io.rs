@@ -6,6 +6,7 @@ pub mod esp;
 pub mod frames;
 pub mod geotiff;
 pub mod ges;
+pub mod height_ramp;
 pub mod html;
 pub mod las;
 pub mod masks;

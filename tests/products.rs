@@ -5,6 +5,8 @@
 mod common;
 #[path = "products/leaks.rs"]
 mod leaks;
+#[path = "products/qgis.rs"]
+mod qgis;
 #[path = "products/stac.rs"]
 mod stac;
 
@@ -562,82 +564,4 @@ fn laspy_reads_the_laz_header_classes_and_vertical_reference() {
         "{classes:?}"
     );
     assert!(count("2") * 10 > n * 8, "ground {} of {n}", count("2"));
-}
-
-/// A Python that imports PyQGIS: Debian's `/usr/bin/python3` (python3-qgis), else `python3`.
-fn qgis_python() -> &'static str {
-    ["/usr/bin/python3", "python3"]
-        .into_iter()
-        .find(|py| {
-            std::process::Command::new(py)
-                .args(["-c", "import qgis.core"])
-                .env("QT_QPA_PLATFORM", "offscreen")
-                .output()
-                .is_ok_and(|o| o.status.success())
-        })
-        .unwrap_or("/usr/bin/python3")
-}
-
-#[test]
-fn pyqgis_opens_the_project_with_every_layer_styled() {
-    let (_, out) = clean_run();
-    let script = repo_root().join("tests/check_qgis.py");
-    // A copy elsewhere: the project's paths are relative, so it opens wherever it is moved.
-    let h = Harness::new();
-    let moved = h.path("moved");
-    std::fs::create_dir_all(&moved).unwrap();
-    for f in common::files_below(out) {
-        std::fs::copy(out.join(&f), moved.join(&f)).unwrap();
-    }
-    let png = h.path("project.png");
-    let Some(text) = external(
-        qgis_python(),
-        &[
-            script.to_str().unwrap(),
-            moved.join("atoll.qgs").to_str().unwrap(),
-            png.to_str().unwrap(),
-        ],
-        "Debian python3-qgis",
-    ) else {
-        return;
-    };
-    let info: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
-    eprintln!("PyQGIS: {info}");
-    assert_eq!(info["read"], true);
-    assert_eq!(info["project_crs"], "EPSG:32618");
-    assert_eq!(info["absolute_paths"], false);
-    let layers = info["layers"].as_array().unwrap();
-    let mut names: Vec<&str> = layers.iter().map(|l| l["name"].as_str().unwrap()).collect();
-    names.sort_unstable();
-    assert_eq!(names, ["coastline", "footprint", "heightmap", "orthophoto"]);
-    for l in layers {
-        assert_eq!(l["valid"], true, "{l}");
-        assert!(
-            l["source"]
-                .as_str()
-                .unwrap()
-                .starts_with(moved.to_str().unwrap()),
-            "relative path resolved beside the project: {l}"
-        );
-        let (crs, renderer) = match l["name"].as_str().unwrap() {
-            "coastline" => ("EPSG:4326", "singleSymbol"),
-            "footprint" => ("EPSG:32618", "paletted"),
-            "heightmap" => ("EPSG:32618", "singlebandpseudocolor"),
-            _ => ("EPSG:32618", "multibandcolor"),
-        };
-        assert_eq!(l["crs"], crs, "{l}");
-        assert_eq!(l["renderer"], renderer, "{l}");
-    }
-    // Dragged in alone, each layer takes the .qml beside it.
-    assert_eq!(
-        info["standalone"],
-        serde_json::json!({
-            "heightmap.tif": "singlebandpseudocolor",
-            "footprint.tif": "paletted",
-            "coastline.geojson": "singleSymbol",
-        })
-    );
-    let drawn = info["drawn_fraction"].as_f64().unwrap();
-    assert!(drawn > 0.2, "the rendered map shows the island: {drawn}");
-    assert!(png.metadata().unwrap().len() > 1000);
 }

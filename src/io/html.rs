@@ -72,8 +72,12 @@ pub struct HtmlReport {
     pub map: Option<HtmlMap>,
     /// Height map preview as PNG bytes.
     pub heightmap_png: Option<Vec<u8>>,
-    /// Heights at black and at white of the preview, metres.
+    /// The height ramp's range, metres: the heights at its two ends
+    /// ([`crate::io::height_ramp::display_range`]).
     pub height_range_m: Option<[f64; 2]>,
+    /// The height ramp's legend text ([`crate::io::height_ramp::legend_text`]), e.g.
+    /// `"height above mean sea level (m), 1.05-13.24"`.
+    pub height_legend: String,
     /// What the heights are, in words, e.g. `"height above mean sea level (Google Earth Studio
     /// altitude datum, EGM96 per Google)"`.
     pub height_datum: String,
@@ -296,9 +300,14 @@ fn heightmap_section(out: &mut String, r: &HtmlReport) {
             );
             if let Some([lo, hi]) = r.height_range_m {
                 out.push_str("<br>");
-                out.push_str(&svg::gray_legend_svg(lo, hi, &r.height_datum));
+                out.push_str(&svg::ramp_legend_svg(
+                    lo,
+                    hi,
+                    &r.height_legend,
+                    &r.height_datum,
+                ));
             }
-            out.push_str("<figcaption>Grayscale: darker is lower; outside the island is transparent or black.</figcaption></figure>");
+            out.push_str("<figcaption>Viridis, the same ramp and range as heightmap.png and the QGIS styles: violet is lower, yellow higher; outside the island is transparent.</figcaption></figure>");
         }
         None => out.push_str("<p class=\"missing\">no height map</p>"),
     }

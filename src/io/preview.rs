@@ -1,7 +1,6 @@
-//! PNG previews of the raster products: the grayscale height map (as in the paper: heights →
-//! 0..255, north up, nodata transparent) and the orthophoto as RGB or RGBA (transparent outside the island). The height stretch runs from
-//! the 1st to the 99th percentile of the heights, so a few floaters or noisy cells do not flatten
-//! the whole picture into one gray.
+//! PNG previews of the raster products: the height map in the products' height ramp (viridis
+//! over [`crate::io::height_ramp::display_range`], north up, nodata transparent) and the
+//! orthophoto as RGB or RGBA (transparent outside the island).
 
 use crate::raster::Raster;
 
@@ -23,60 +22,40 @@ pub enum PreviewError {
     Png(#[from] png::EncodingError),
 }
 
-/// The preview's stretch: the 1st and 99th percentiles (nearest rank) of the finite heights,
-/// metres; `None` when there is none. With fewer than 51 heights these are the minimum and maximum.
-///
-/// ```
-/// use atoll::io::preview::preview_range;
-/// use atoll::raster::{GridSpec, Raster};
-/// let spec = GridSpec { origin_x_m: 0.0, origin_y_m: 0.0, cell_size_m: 1.0, cols: 3, rows: 1 };
-/// let r = Raster { spec, data: vec![2.0, f32::NAN, 5.0] };
-/// assert_eq!(preview_range(&r), Some([2.0, 5.0])); // metres
-/// ```
-pub fn preview_range(heights: &Raster<f32>) -> Option<[f32; 2]> {
-    let mut v: Vec<f32> = heights
-        .data
-        .iter()
-        .copied()
-        .filter(|v| v.is_finite())
-        .collect();
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_unstable_by(f32::total_cmp);
-    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-    Some([at(0.01), at(0.99)])
-}
-
-/// PNG bytes (8-bit gray + alpha) of a height raster (metres, NaN = nodata): heights at or below
-/// the 1st percentile are black, at or above the 99th white ([`preview_range`]), nodata fully
-/// transparent; the first image row is the northern-most. A raster whose heights are all equal
-/// comes out mid-gray.
+/// PNG bytes (8-bit RGBA) of a height raster (metres, NaN = nodata) in the products' one
+/// height ramp ([`crate::io::height_ramp`]): viridis from `range_m[0]` (dark violet, and every
+/// height below it) to `range_m[1]` (yellow, and every height above it), nodata fully
+/// transparent; the first image row is the northern-most. A range without width colours every
+/// height mid-ramp.
 ///
 /// ```
 /// use atoll::io::preview::heightmap_png;
 /// use atoll::raster::{GridSpec, Raster};
 /// let spec = GridSpec { origin_x_m: 0.0, origin_y_m: 0.0, cell_size_m: 1.0, cols: 2, rows: 1 };
-/// let png = heightmap_png(&Raster { spec, data: vec![0.0, f32::NAN] }).unwrap();
+/// let png = heightmap_png(&Raster { spec, data: vec![0.0, f32::NAN] }, [0.0, 1.0]).unwrap();
 /// assert_eq!(&png[1..4], b"PNG");
 /// ```
-pub fn heightmap_png(heights: &Raster<f32>) -> Result<Vec<u8>, PreviewError> {
+pub fn heightmap_png(heights: &Raster<f32>, range_m: [f64; 2]) -> Result<Vec<u8>, PreviewError> {
     let (w, h) = png_size(heights)?;
     let g = heights.spec;
-    let [lo, hi] = preview_range(heights).unwrap_or([0.0, 0.0]);
-    let mut pixels = Vec::with_capacity(g.len() * 2);
+    let [lo, hi] = range_m;
+    let mut pixels = Vec::with_capacity(g.len() * 4);
     for row in heights.data.chunks_exact(g.cols).rev() {
         for &v in row {
             if v.is_finite() {
-                let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
-                pixels.push((t * 255.0).round().clamp(0.0, 255.0) as u8);
+                let t = if hi > lo {
+                    (f64::from(v) - lo) / (hi - lo)
+                } else {
+                    0.5
+                };
+                pixels.extend_from_slice(&crate::io::height_ramp::viridis(t));
                 pixels.push(255);
             } else {
-                pixels.extend_from_slice(&[0, 0]);
+                pixels.extend_from_slice(&[0, 0, 0, 0]);
             }
         }
     }
-    encode_png(w, h, png::ColorType::GrayscaleAlpha, &pixels)
+    encode_png(w, h, png::ColorType::Rgba, &pixels)
 }
 
 /// An 8-bit PNG of `w × h` pixels of `color`, rows top first.
@@ -172,7 +151,7 @@ mod tests {
     use crate::raster::GridSpec;
 
     #[test]
-    fn gray_levels_flip_and_transparency() {
+    fn ramp_colours_flip_and_transparency() {
         let spec = GridSpec {
             origin_x_m: 0.0,
             origin_y_m: 0.0,
@@ -185,21 +164,29 @@ mod tests {
             spec,
             data: vec![0.0, 5.0, f32::NAN, 10.0, 10.0, 2.5],
         };
-        let bytes = heightmap_png(&r).unwrap();
-        let dec = png::Decoder::new(std::io::Cursor::new(bytes));
+        let bytes = heightmap_png(&r, [0.0, 10.0]).unwrap();
+        let dec = png::Decoder::new(std::io::Cursor::new(bytes.clone()));
         let mut reader = dec.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
         assert_eq!((info.width, info.height), (3, 2));
-        assert_eq!(info.color_type, png::ColorType::GrayscaleAlpha);
-        // First PNG row is the north row.
-        assert_eq!(&buf[..6], &[255, 255, 255, 255, 64, 255]);
-        assert_eq!(&buf[6..12], &[0, 255, 128, 255, 0, 0]);
+        assert_eq!(info.color_type, png::ColorType::Rgba);
+        let px = |i: usize| -> [u8; 4] { buf[4 * i..4 * i + 4].try_into().unwrap() };
+        let ramp = |t: f64| {
+            let [r, g, b] = crate::io::height_ramp::viridis(t);
+            [r, g, b, 255]
+        };
+        // First PNG row is the north row: 10, 10, 2.5 m; then 0, 5 m and nodata.
+        assert_eq!([px(0), px(1), px(2)], [ramp(1.0), ramp(1.0), ramp(0.25)]);
+        assert_eq!([px(3), px(4), px(5)], [ramp(0.0), ramp(0.5), [0, 0, 0, 0]]);
+        // Below and above the range: the ramp's ends.
+        let clamped = heightmap_png(&r, [1.0, 4.0]).unwrap();
+        assert_ne!(clamped, bytes);
         let bad = Raster {
             spec,
             data: vec![0.0],
         };
-        assert!(heightmap_png(&bad).is_err());
+        assert!(heightmap_png(&bad, [0.0, 1.0]).is_err());
     }
 
     #[test]

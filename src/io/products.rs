@@ -11,6 +11,7 @@ use crate::io::coastline_geojson::{
     write_coastline_geojson, CoastlineCollectionMeta, CoastlineFeature, CoastlineGeojsonConfig,
 };
 use crate::io::geotiff::{encode_geotiff, GeoRaster, GeoTiffError, Vertical};
+use crate::io::height_ramp::legend_text;
 use crate::io::html::{
     default_method_notes, write_report_html, HtmlConfig, HtmlMap, HtmlReport, MapExtent,
 };
@@ -18,10 +19,10 @@ use crate::io::las::{
     encode_las, height_words, CreationDate, LasCloud, LasCompression, LasError, LasMeta, SeaSurface,
 };
 use crate::io::output::{OutputError, StagedOutput};
-use crate::io::preview::{heightmap_png, preview_range, rgba_png, PreviewError};
+use crate::io::preview::{heightmap_png, rgba_png, PreviewError};
 use crate::io::qgis::{
-    coastline_qml, footprint_qml, heightmap_qml, robust_range, write_project, ProjectLayer,
-    QgisError, QgisProject, Style,
+    coastline_qml, footprint_qml, heightmap_qml, orthophoto_qml, rgb_stretch, write_project,
+    ProjectLayer, QgisError, QgisProject, Style,
 };
 use crate::io::report::ATOLL_VERSION;
 use crate::io::stac::{
@@ -31,9 +32,9 @@ use crate::io::world_file::{write_pam_srs, write_world_file};
 use crate::measure::Measurement;
 use geo::CoordsIter;
 
-/// The product files, in the order they are written (`orthophoto.tif` only when the cloud has
-/// colours: see [`product_files`]); `stac.json` is written last, after `report.json`.
-pub const PRODUCT_FILES: [&str; 14] = [
+/// The product files, in the order they are written (`orthophoto.tif` and `orthophoto.qml` only
+/// when the cloud has colours: see [`product_files`]); `stac.json` is written last, after `report.json`.
+pub const PRODUCT_FILES: [&str; 15] = [
     "coastline.geojson",
     "heightmap.tif",
     "footprint.tif",
@@ -45,6 +46,7 @@ pub const PRODUCT_FILES: [&str; 14] = [
     "report.html",
     "coastline.qml",
     "heightmap.qml",
+    "orthophoto.qml",
     "footprint.qml",
     "atoll.qgs",
     "stac.json",
@@ -57,7 +59,7 @@ const COG_TYPE: &str = "image/tiff; application=geotiff; profile=cloud-optimized
 pub fn product_files(p: &Products) -> Vec<String> {
     PRODUCT_FILES
         .iter()
-        .filter(|f| **f != "orthophoto.tif" || p.rasters.ortho_rgb.is_some())
+        .filter(|f| !f.starts_with("orthophoto.") || p.rasters.ortho_rgb.is_some())
         .map(|f| f.to_string())
         .collect()
 }
@@ -127,7 +129,7 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
         ),
         "heightmap.png" => (
             "heightmap_preview",
-            "Grayscale height preview (placed by heightmap.pgw, CRS in heightmap.png.aux.xml)",
+            "Height preview in viridis over atoll:height_display_range_m (placed by heightmap.pgw, CRS in heightmap.png.aux.xml)",
             "image/png",
             &["overview"],
             projected,
@@ -176,6 +178,14 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
         "heightmap.qml" => (
             "heightmap_style",
             "QGIS style of heightmap",
+            "application/xml",
+            &["metadata"],
+            None,
+            false,
+        ),
+        "orthophoto.qml" => (
+            "orthophoto_style",
+            "QGIS style of orthophoto",
             "application/xml",
             &["metadata"],
             None,
@@ -352,6 +362,10 @@ pub fn write_stac(
             serde_json::json!(p.sea_level.height_m),
         ),
         ("atoll:sea_level", serde_json::json!(p.sea_level)),
+        (
+            "atoll:height_display_range_m",
+            serde_json::json!(p.height_display_range_m()),
+        ),
     ];
     for (k, v) in props {
         properties.insert(k.to_string(), v);
@@ -451,7 +465,10 @@ pub fn write_products(
     // The encoders are independent: the LAZ cloud (one thread, the longest) beside the rasters
     // and previews, each file's bytes the same as encoded one after another; the files are
     // staged below in `PRODUCT_FILES` order, and the first failure in that order is reported.
-    let (rasters, laz) = rayon::join(|| encode_rasters(p), || encode_laz(p));
+    // The height ramp's one range: heightmap.png, report.html, the QGIS styles, report.json and
+    // stac.json all take it from `Products::height_display_range_m`.
+    let range_m = p.height_display_range_m().unwrap_or([0.0, 1.0]);
+    let (rasters, laz) = rayon::join(|| encode_rasters(p, range_m), || encode_laz(p));
     let encoded = rasters?;
     written.put(output, p, "heightmap.tif", &encoded.heights_tif)?;
     written.put(output, p, "footprint.tif", &encoded.footprint_tif)?;
@@ -502,7 +519,8 @@ pub fn write_products(
             frame_label: format!("{} (EPSG:{epsg})", p.crs().name()),
         }),
         heightmap_png: Some(height_png),
-        height_range_m: preview_range(&r.height_m).map(|[lo, hi]| [f64::from(lo), f64::from(hi)]),
+        height_range_m: Some(range_m),
+        height_legend: legend_text(range_m, p.sea_level.height_m),
         height_datum: height_words(p.sea_level.height_m),
         residuals_m: m.alignment.residuals_m.clone(),
         dropped_frames: m.alignment.frames_dropped.clone(),
@@ -521,7 +539,8 @@ pub fn write_products(
         output,
         &mut written,
         p,
-        name,
+        meta,
+        range_m,
         [
             extent.min_x_m,
             extent.min_y_m,
@@ -544,7 +563,7 @@ struct EncodedRasters {
 
 /// Encodes the GeoTIFFs and the PNG previews of `p`'s rasters (the GeoTIFFs' tiles in parallel,
 /// the previews beside them).
-fn encode_rasters(p: &Products) -> Result<EncodedRasters, WriteProductsError> {
+fn encode_rasters(p: &Products, range_m: [f64; 2]) -> Result<EncodedRasters, WriteProductsError> {
     let r = &p.rasters;
     let epsg = p.epsg();
     let tiff = |file: &'static str, raster: GeoRaster| {
@@ -582,7 +601,7 @@ fn encode_rasters(p: &Products) -> Result<EncodedRasters, WriteProductsError> {
                 .as_ref()
                 .map(|rgb| rgba_png(rgb, &r.footprint).map_err(preview("orthophoto.tif")))
                 .transpose();
-            let height_png = heightmap_png(&r.height_m).map_err(preview("heightmap.png"));
+            let height_png = heightmap_png(&r.height_m, range_m).map_err(preview("heightmap.png"));
             (ortho_png, height_png)
         },
     );
@@ -618,17 +637,34 @@ fn encode_laz(p: &Products) -> Result<Vec<u8>, LasError> {
     encode_las(&cloud, &las_meta, LasCompression::Laz)
 }
 
-/// The QGIS styles beside the layers and `atoll.qgs`, which opens every layer styled (the LAZ
-/// cloud is left out: QGIS reads it only where it was built with PDAL).
+/// The orthophoto's stretch: the bands' 2nd to 98th percentile inside the island.
+fn ortho_stretch(p: &Products) -> Option<[[u8; 3]; 2]> {
+    let rgb = p.rasters.ortho_rgb.as_ref()?;
+    let inside = &p.rasters.footprint.data;
+    rgb_stretch(
+        rgb.data
+            .iter()
+            .zip(inside)
+            .filter(|(_, &f)| f == 1)
+            .map(|(c, _)| *c),
+    )
+    .or(Some([[0; 3], [255; 3]]))
+}
+
+/// The QGIS styles beside the layers and `atoll.qgs`, which opens on the orthophoto under the
+/// coastline, the height map (half transparent above the orthophoto) and the footprint off (the
+/// LAZ cloud is left out: QGIS reads it only where it was built with PDAL).
 fn write_qgis(
     output: &mut StagedOutput,
     written: &mut WrittenProducts,
     p: &Products,
-    name: &str,
+    meta: &ProductsMeta,
+    range_m: [f64; 2],
     extent_m: [f64; 4],
 ) -> Result<(), WriteProductsError> {
     let epsg = p.epsg();
-    let range_m = robust_range(&p.rasters.height_m.data).unwrap_or([0.0, 1.0]);
+    let name = &meta.island_name;
+    let stretch = ortho_stretch(p);
     written.put(output, p, "coastline.qml", coastline_qml().as_bytes())?;
     written.put(
         output,
@@ -636,28 +672,74 @@ fn write_qgis(
         "heightmap.qml",
         heightmap_qml(range_m).as_bytes(),
     )?;
-    written.put(output, p, "footprint.qml", footprint_qml().as_bytes())?;
-    let mut layers = vec![
-        ProjectLayer::vector("coastline", "coastline.geojson", 4326, Style::Outline),
-        ProjectLayer {
-            visible: false,
-            ..ProjectLayer::raster("footprint", "footprint.tif", epsg, Style::Footprint)
-        },
-        ProjectLayer::raster("heightmap", "heightmap.tif", epsg, Style::Heights(range_m)),
-    ];
-    if p.rasters.ortho_rgb.is_some() {
-        layers.push(ProjectLayer::raster(
-            "orthophoto",
-            "orthophoto.tif",
-            epsg,
-            Style::Default,
-        ));
+    if let Some(s) = stretch {
+        written.put(output, p, "orthophoto.qml", orthophoto_qml(s).as_bytes())?;
     }
+    written.put(output, p, "footprint.qml", footprint_qml().as_bytes())?;
+    let source = format!(
+        "Source: atoll {ATOLL_VERSION}, measured from the Google Earth Studio scene {}.",
+        meta.source_scene
+    );
+    let crs = format!("EPSG:{epsg} ({})", p.crs().name());
+    let legend = legend_text(range_m, p.sea_level.height_m);
+    let mut layers =
+        vec![
+            ProjectLayer::vector("coastline", "coastline.geojson", 4326, Style::Outline)
+                .in_group("Island")
+                .described(&format!(
+        "The coastline of {name}: one polygon per island, holes kept; WGS 84 longitude and \
+         latitude (CRS84, degrees); attributes: area_m2 (m²), coastline_length_m (m, at ruler_m), \
+         geodesic_area_m2 (m²), geodesic_perimeter_m (m). {source}"
+    )),
+        ];
+    layers.push(
+        ProjectLayer::raster("heightmap", "heightmap.tif", epsg, Style::Heights(range_m))
+            .titled(&legend)
+            .with_opacity(0.5)
+            .hidden()
+            .in_group("Rasters")
+            .described(&format!(
+                "Heights in metres (float32, NaN outside the island): {}; vertical CRS {}; \
+                 horizontal CRS {crs}. Drawn in viridis \
+                 from {:.2} to {:.2} m (the 2nd to 98th percentile of the cells), half \
+                 transparent over the orthophoto when ticked. {source}",
+                height_words(p.sea_level.height_m),
+                if p.sea_level.height_m == 0.0 {
+                    "EGM96 height (EPSG:5773)"
+                } else {
+                    "user-defined (the water level)"
+                },
+                range_m[0],
+                range_m[1]
+            )),
+    );
+    if let Some([min, max]) = stretch {
+        layers.push(
+            ProjectLayer::raster("orthophoto", "orthophoto.tif", epsg, Style::Rgb { min, max })
+                .in_group("Rasters")
+                .described(&format!(
+                    "Orthophoto: red, green, blue (uint8) from the mean colour of the points in each \
+                     cell, band 4 alpha, transparent outside the coastline; {crs}. Red, \
+                     green and blue stretched alike from {} to {} (the bands' 2nd to 98th percentile inside the \
+                     island). {source}",
+                    min[0], max[0]
+                )),
+        );
+    }
+    layers.push(
+        ProjectLayer::raster("footprint", "footprint.tif", epsg, Style::Footprint)
+            .in_group("Rasters")
+            .hidden()
+            .described(&format!(
+                "Island footprint (uint8): 1 inside the coastline, 0 outside; {crs}. {source}"
+            )),
+    );
     let project = QgisProject {
         title: format!("atoll: {name}"),
         epsg,
         extent_m,
         layers,
+        layout_title: Some(format!("{name}, measured by atoll {ATOLL_VERSION}")),
     };
     let mut xml = Vec::new();
     write_project(&mut xml, &project).map_err(WriteProductsError::Qgis)?;

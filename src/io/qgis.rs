@@ -6,10 +6,19 @@
 //! a `.qgz`) holds the same renderers inline, relative paths (`./heightmap.tif`), each layer's
 //! CRS and the project CRS (the products' UTM zone), and opens zoomed to the rasters.
 //!
-//! - `heightmap.qml`: a pseudocolour ramp over the heights' robust range (the 2nd to 98th
-//!   percentile of the cells, [`robust_range`]), so a few spikes do not wash the island out;
+//! - `heightmap.qml`: a pseudocolour ramp (viridis) over the products' one height range
+//!   ([`crate::io::height_ramp::display_range`], the 2nd to 98th percentile of the cells), so a
+//!   few spikes do not wash the island out;
+//! - `orthophoto.qml`: red, green and blue stretched from the bands' 2nd to 98th percentile
+//!   inside the island ([`rgb_stretch`]), alpha from band 4;
 //! - `footprint.qml`: paletted, 0 transparent, 1 a translucent green;
 //! - `coastline.qml`: an outline without fill.
+//!
+//! `atoll.qgs` opens on the orthophoto and the coastline: the coastline in the group "Island"
+//! on top, then the group "Rasters": the height map (off; half transparent when ticked), the
+//! orthophoto, the footprint (off). Each layer carries metadata (an abstract with units, datum and source), and
+//! the project holds a print layout ([`layout`]) with the map, a legend, a scale bar and a
+//! north arrow.
 //!
 //! The XML is the subset QGIS 3.x reads (checked by loading it with PyQGIS 3.22 in
 //! `tests/products.rs`); it is written here rather than templated because every value in it
@@ -24,24 +33,20 @@
 //!     epsg: 32618, // WGS 84 / UTM zone 18N
 //!     extent_m: [580_465.0, 4_504_615.0, 580_901.0, 4_504_907.0],
 //!     layers: vec![ProjectLayer::raster("heightmap", "heightmap.tif", 32618, Style::Heights([2.0, 12.0]))],
+//!     layout_title: Some("Liberty Island".into()),
 //! };
 //! let mut xml = Vec::new();
 //! write_project(&mut xml, &project).unwrap();
-//! assert!(String::from_utf8(xml).unwrap().contains("<datasource>./heightmap.tif</datasource>"));
+//! let xml = String::from_utf8(xml).unwrap();
+//! assert!(xml.contains("<datasource>./heightmap.tif</datasource>") && xml.contains("<Layouts>"));
 //! ```
 
+pub mod layout;
+
 use crate::crs::{Crs, CrsError};
+use crate::io::height_ramp::VIRIDIS;
 use std::fmt::Write as _;
 use std::io::Write;
-
-/// Colour stops of the height ramp (viridis at 0, ¼, ½, ¾, 1), RGB.
-const HEIGHT_RAMP: [[u8; 3]; 5] = [
-    [68, 1, 84],
-    [59, 82, 139],
-    [33, 145, 140],
-    [94, 201, 98],
-    [253, 231, 37],
-];
 
 /// The coastline's outline colour (RGB) and width, millimetres.
 const COAST_RGB: [u8; 3] = [230, 80, 20];
@@ -54,8 +59,16 @@ const FOOTPRINT_OPACITY: f64 = 0.35;
 /// How a layer is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Style {
-    /// Heights in metres: a pseudocolour ramp from `[lo, hi]`.
+    /// Heights in metres: a pseudocolour ramp (viridis) from `[lo, hi]`.
     Heights([f64; 2]),
+    /// An RGBA image (bands 1–4), each of red, green and blue stretched from `min` (black) to
+    /// `max` (full), band 4 the alpha.
+    Rgb {
+        /// The red, green and blue values drawn black.
+        min: [u8; 3],
+        /// The red, green and blue values drawn at full intensity.
+        max: [u8; 3],
+    },
     /// A 0/1 footprint: 1 translucent green, 0 transparent.
     Footprint,
     /// Polygons drawn as an outline without fill.
@@ -79,6 +92,14 @@ pub struct ProjectLayer {
     pub style: Style,
     /// Whether it is shown when the project opens.
     pub visible: bool,
+    /// The name shown in the layer panel and the legend (`name` is the layer's id).
+    pub title: String,
+    /// Opacity, 0 (invisible) to 1 (opaque).
+    pub opacity: f64,
+    /// The layer-panel group holding it; empty: the root.
+    pub group: String,
+    /// The metadata abstract: what the layer is, its units, datum and source.
+    pub abstract_text: String,
 }
 
 impl ProjectLayer {
@@ -97,6 +118,10 @@ impl ProjectLayer {
             epsg,
             style,
             visible: true,
+            title: name.to_string(),
+            opacity: 1.0,
+            group: String::new(),
+            abstract_text: String::new(),
         }
     }
 
@@ -113,6 +138,51 @@ impl ProjectLayer {
             ..ProjectLayer::raster(name, file, epsg, style)
         }
     }
+
+    /// The layer shown as `title` in the layer panel and the legend.
+    pub fn titled(self, title: &str) -> ProjectLayer {
+        ProjectLayer {
+            title: title.to_string(),
+            ..self
+        }
+    }
+
+    /// The layer drawn at `opacity` (0 to 1).
+    pub fn with_opacity(self, opacity: f64) -> ProjectLayer {
+        ProjectLayer { opacity, ..self }
+    }
+
+    /// The layer in the layer-panel group `group`.
+    ///
+    /// ```
+    /// use atoll::io::qgis::{ProjectLayer, Style};
+    /// let l = ProjectLayer::raster("footprint", "footprint.tif", 32618, Style::Footprint)
+    ///     .in_group("Rasters")
+    ///     .hidden();
+    /// assert!(l.group == "Rasters" && !l.visible);
+    /// ```
+    pub fn in_group(self, group: &str) -> ProjectLayer {
+        ProjectLayer {
+            group: group.to_string(),
+            ..self
+        }
+    }
+
+    /// The layer with `abstract_text` as its metadata abstract.
+    pub fn described(self, abstract_text: &str) -> ProjectLayer {
+        ProjectLayer {
+            abstract_text: abstract_text.to_string(),
+            ..self
+        }
+    }
+
+    /// The layer off when the project opens.
+    pub fn hidden(self) -> ProjectLayer {
+        ProjectLayer {
+            visible: false,
+            ..self
+        }
+    }
 }
 
 /// A QGIS project: its layers, top first, in a projected CRS.
@@ -124,8 +194,11 @@ pub struct QgisProject {
     pub epsg: u32,
     /// The extent it opens at: min x, min y, max x, max y in metres of `epsg`.
     pub extent_m: [f64; 4],
-    /// The layers, top of the layer panel first.
+    /// The layers, top of the layer panel first (layers of one group next to each other).
     pub layers: Vec<ProjectLayer>,
+    /// The title of the print layout "atoll map" (map, legend, scale bar, north arrow), `None`:
+    /// no layout.
+    pub layout_title: Option<String>,
 }
 
 /// Why a style or project could not be written.
@@ -139,23 +212,50 @@ pub enum QgisError {
     Io(#[from] std::io::Error),
 }
 
-/// The 2nd and 98th percentile of the finite values (nearest rank), or `None` when there are
-/// none; a single value gives `[v, v + 1]` so a ramp still has a width.
+/// The orthophoto's stretch over `pixels`: from the lowest of red, green and blue's 2nd
+/// percentiles to the highest of their 98th (a cumulative cut, by histogram), the same for the
+/// three bands so colours keep their hue; `[min, max]` for [`Style::Rgb`], `None` without
+/// pixels. A cut without width gets `max = min + 1`.
 ///
 /// ```
-/// let v: Vec<f32> = (0..=100).map(|i| i as f32).chain([f32::NAN, 1e4]).collect();
-/// // 0, 1, ..., 100 m and a 10 km spike: the spike does not stretch the range.
-/// assert_eq!(atoll::io::qgis::robust_range(&v), Some([2.0, 99.0]));
+/// // A dark picture: red 0..=120, green 40, blue 10..=20.
+/// let px = (0..=120u8).map(|r| [r, 40, 10 + r % 11]);
+/// let [min, max] = atoll::io::qgis::rgb_stretch(px).unwrap();
+/// assert_eq!((min, max), ([2; 3], [118; 3]));
 /// ```
-pub fn robust_range(values: &[f32]) -> Option<[f64; 2]> {
-    let mut v: Vec<f32> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
+pub fn rgb_stretch(pixels: impl IntoIterator<Item = [u8; 3]>) -> Option<[[u8; 3]; 2]> {
+    let mut hist = [[0u64; 256]; 3];
+    let mut n = 0u64;
+    for px in pixels {
+        for (h, v) in hist.iter_mut().zip(px) {
+            h[usize::from(v)] += 1;
+        }
+        n += 1;
+    }
+    if n == 0 {
         return None;
     }
-    v.sort_by(f32::total_cmp);
-    let at = |q: f64| f64::from(v[((q * (v.len() - 1) as f64).round() as usize).min(v.len() - 1)]);
-    let (lo, hi) = (at(0.02), at(0.98));
-    Some(if hi > lo { [lo, hi] } else { [lo, lo + 1.0] })
+    // The value of nearest rank `q · (n − 1)`, as `display_range` takes a quantile.
+    let at = |h: &[u64; 256], q: f64| {
+        let rank = (q * (n - 1) as f64).round() as u64;
+        let mut seen = 0;
+        for (v, c) in h.iter().enumerate() {
+            seen += c;
+            if seen > rank {
+                return v as u8;
+            }
+        }
+        255
+    };
+    let lo = (0..3).map(|b| at(&hist[b], 0.02)).min().unwrap_or(0);
+    let hi = (0..3).map(|b| at(&hist[b], 0.98)).max().unwrap_or(255);
+    let (lo, hi) = match (lo, hi) {
+        (255, _) => (254, 255),
+        (lo, hi) if hi <= lo => (lo, lo + 1),
+        other => other,
+    };
+    let (min, max) = ([lo; 3], [hi; 3]);
+    Some([min, max])
 }
 
 /// Escapes text for XML attributes and content.
@@ -183,28 +283,28 @@ fn option(name: &str, value: &str) -> String {
     )
 }
 
-/// The renderer XML of `style` (a raster `<pipe>` or a vector `<renderer-v2>`), `None` for
-/// [`Style::Default`].
-fn renderer_xml(style: Style) -> Option<String> {
+/// The renderer XML of `style` (a raster `<pipe>` or a vector `<renderer-v2>` with its
+/// `<layerOpacity>`) drawn at `opacity`, `None` for [`Style::Default`].
+fn renderer_xml(style: Style, opacity: f64) -> Option<String> {
     match style {
         Style::Heights([lo, hi]) => {
             let mut items = String::new();
             let mut stops = Vec::new();
-            for (i, c) in HEIGHT_RAMP.iter().enumerate() {
-                let t = i as f64 / (HEIGHT_RAMP.len() - 1) as f64;
+            for (i, c) in VIRIDIS.iter().enumerate() {
+                let t = i as f64 / (VIRIDIS.len() - 1) as f64;
                 let value = lo + t * (hi - lo);
                 let _ = write!(
                     items,
                     "<item alpha=\"255\" color=\"{}\" label=\"{value:.2} m\" value=\"{value}\"/>",
                     hex(*c)
                 );
-                if i > 0 && i + 1 < HEIGHT_RAMP.len() {
+                if i > 0 && i + 1 < VIRIDIS.len() {
                     stops.push(format!("{t};{}", rgb(*c)));
                 }
             }
             let ramp = [
-                option("color1", &rgb(HEIGHT_RAMP[0])),
-                option("color2", &rgb(HEIGHT_RAMP[HEIGHT_RAMP.len() - 1])),
+                option("color1", &rgb(VIRIDIS[0])),
+                option("color2", &rgb(VIRIDIS[VIRIDIS.len() - 1])),
                 option("discrete", "0"),
                 option("rampType", "gradient"),
                 option("stops", &stops.join(":")),
@@ -212,7 +312,7 @@ fn renderer_xml(style: Style) -> Option<String> {
             .concat();
             Some(format!(
                 concat!(
-                    "<pipe><rasterrenderer type=\"singlebandpseudocolor\" band=\"1\" opacity=\"1\" ",
+                    "<pipe><rasterrenderer type=\"singlebandpseudocolor\" band=\"1\" opacity=\"{opacity}\" ",
                     "alphaBand=\"-1\" nodataColor=\"\" classificationMin=\"{lo}\" classificationMax=\"{hi}\">",
                     "<minMaxOrigin><limits>None</limits><extent>WholeRaster</extent>",
                     "<statAccuracy>Exact</statAccuracy><cumulativeCutLower>0.02</cumulativeCutLower>",
@@ -220,12 +320,44 @@ fn renderer_xml(style: Style) -> Option<String> {
                     "<rastershader><colorrampshader colorRampType=\"INTERPOLATED\" classificationMode=\"1\" ",
                     "clip=\"0\" minimumValue=\"{lo}\" maximumValue=\"{hi}\" labelPrecision=\"2\">",
                     "<colorramp name=\"[source]\" type=\"gradient\"><Option type=\"Map\">{ramp}</Option></colorramp>",
-                    "{items}</colorrampshader></rastershader></rasterrenderer></pipe>"
+                    "{items}<rampLegendSettings minimumLabel=\"\" maximumLabel=\"\" prefix=\"\" suffix=\" m\" ",
+                    "direction=\"0\" useContinuousLegend=\"1\" orientation=\"2\"><numericFormat id=\"basic\"><Option type=\"Map\">",
+                    "<Option name=\"decimals\" type=\"int\" value=\"2\"/><Option name=\"show_trailing_zeros\" type=\"bool\" value=\"true\"/>",
+                    "<Option name=\"show_thousand_separator\" type=\"bool\" value=\"false\"/></Option></numericFormat></rampLegendSettings>",
+                    "</colorrampshader></rastershader></rasterrenderer></pipe>"
                 ),
                 lo = lo,
                 hi = hi,
                 ramp = ramp,
-                items = items
+                items = items,
+                opacity = opacity
+            ))
+        }
+        Style::Rgb { min, max } => {
+            let mut bands = String::new();
+            for (colour, (lo, hi)) in ["red", "green", "blue"].iter().zip(min.iter().zip(max)) {
+                let _ = write!(
+                    bands,
+                    concat!(
+                        "<{c}ContrastEnhancement><minValue>{lo}</minValue><maxValue>{hi}</maxValue>",
+                        "<algorithm>StretchToMinimumMaximum</algorithm></{c}ContrastEnhancement>"
+                    ),
+                    c = colour,
+                    lo = lo,
+                    hi = hi
+                );
+            }
+            Some(format!(
+                concat!(
+                    "<pipe><rasterrenderer type=\"multibandcolor\" redBand=\"1\" greenBand=\"2\" blueBand=\"3\" ",
+                    "alphaBand=\"4\" opacity=\"{opacity}\" nodataColor=\"\"><rasterTransparency/>",
+                    "<minMaxOrigin><limits>CumulativeCut</limits><extent>WholeRaster</extent>",
+                    "<statAccuracy>Exact</statAccuracy><cumulativeCutLower>0.02</cumulativeCutLower>",
+                    "<cumulativeCutUpper>0.98</cumulativeCutUpper><stdDevFactor>2</stdDevFactor></minMaxOrigin>",
+                    "{bands}</rasterrenderer></pipe>"
+                ),
+                opacity = opacity,
+                bands = bands
             ))
         }
         Style::Footprint => Some(format!(
@@ -235,7 +367,7 @@ fn renderer_xml(style: Style) -> Option<String> {
                 "<paletteEntry value=\"1\" color=\"{c}\" alpha=\"255\" label=\"inside the coastline\"/>",
                 "</colorPalette></rasterrenderer></pipe>"
             ),
-            op = FOOTPRINT_OPACITY,
+            op = FOOTPRINT_OPACITY * opacity,
             c = hex(FOOTPRINT_RGB)
         )),
         Style::Outline => {
@@ -254,9 +386,11 @@ fn renderer_xml(style: Style) -> Option<String> {
                     "<renderer-v2 type=\"singleSymbol\" symbollevels=\"0\" enableorderby=\"0\" forceraster=\"0\">",
                     "<symbols><symbol type=\"fill\" name=\"0\" alpha=\"1\" clip_to_extent=\"1\" force_rhr=\"0\">",
                     "<layer class=\"SimpleFill\" enabled=\"1\" locked=\"0\" pass=\"0\">",
-                    "<Option type=\"Map\">{props}</Option></layer></symbol></symbols></renderer-v2>"
+                    "<Option type=\"Map\">{props}</Option></layer></symbol></symbols></renderer-v2>",
+                    "<layerOpacity>{opacity}</layerOpacity>"
                 ),
-                props = props
+                props = props,
+                opacity = opacity
             ))
         }
         Style::Default => None,
@@ -267,17 +401,29 @@ fn renderer_xml(style: Style) -> Option<String> {
 fn qml(style: Style) -> String {
     format!(
         "<!DOCTYPE qgis PUBLIC 'http://mrcc.com/qgis.dtd' 'SYSTEM'>\n<qgis version=\"3.22.0\" styleCategories=\"Symbology\">\n{}\n</qgis>\n",
-        renderer_xml(style).unwrap_or_default()
+        renderer_xml(style, 1.0).unwrap_or_default()
     )
 }
 
-/// `heightmap.qml`: a pseudocolour ramp over `[lo, hi]` metres (see [`robust_range`]).
+/// `heightmap.qml`: a pseudocolour ramp (viridis) over `[lo, hi]` metres (see
+/// [`crate::io::height_ramp::display_range`]).
 ///
 /// ```
 /// assert!(atoll::io::qgis::heightmap_qml([0.5, 9.0]).contains("minimumValue=\"0.5\""));
 /// ```
 pub fn heightmap_qml(range_m: [f64; 2]) -> String {
     qml(Style::Heights(range_m))
+}
+
+/// `orthophoto.qml`: red, green and blue stretched from `min` to `max` ([`rgb_stretch`]), band
+/// 4 the alpha.
+///
+/// ```
+/// let q = atoll::io::qgis::orthophoto_qml([[3, 4, 5], [120, 110, 100]]);
+/// assert!(q.contains("multibandcolor") && q.contains("<maxValue>110</maxValue>"));
+/// ```
+pub fn orthophoto_qml([min, max]: [[u8; 3]; 2]) -> String {
+    qml(Style::Rgb { min, max })
 }
 
 /// `footprint.qml`: 1 translucent green, 0 transparent.
@@ -331,6 +477,7 @@ fn spatialrefsys(epsg: u32) -> Result<String, QgisError> {
 ///     epsg: 32760, // WGS 84 / UTM zone 60S
 ///     extent_m: [313_000.0, 5_427_000.0, 316_000.0, 5_429_000.0],
 ///     layers: vec![ProjectLayer::vector("coastline", "coastline.geojson", 4326, Style::Outline)],
+///     layout_title: None,
 /// };
 /// let mut out = Vec::new();
 /// write_project(&mut out, &p).unwrap();
@@ -340,16 +487,28 @@ pub fn write_project<W: Write>(mut w: W, project: &QgisProject) -> Result<(), Qg
     let project_srs = spatialrefsys(project.epsg)?;
     let mut tree = String::new();
     let mut layers = String::new();
+    let mut open_group: Option<&str> = None;
     for l in &project.layers {
-        let name = esc(&l.name);
-        // QGIS takes a layer id only if it is over 10 characters long (else makes up one, and
-        // the layer tree loses its layers).
-        let id = format!("{name}_atoll_layer");
+        let id = layer_id(&l.name);
+        let title = esc(&l.title);
         let source = esc(&format!("./{}", l.file));
         let provider = if l.vector { "ogr" } else { "gdal" };
+        if open_group != Some(l.group.as_str()) {
+            if open_group.is_some_and(|g| !g.is_empty()) {
+                tree.push_str("</layer-tree-group>\n");
+            }
+            if !l.group.is_empty() {
+                let _ = writeln!(
+                    tree,
+                    "<layer-tree-group name=\"{}\" checked=\"Qt::Checked\" expanded=\"1\">",
+                    esc(&l.group)
+                );
+            }
+            open_group = Some(l.group.as_str());
+        }
         let _ = writeln!(
             tree,
-            "<layer-tree-layer id=\"{id}\" name=\"{name}\" source=\"{source}\" providerKey=\"{provider}\" checked=\"{}\" expanded=\"1\"/>",
+            "<layer-tree-layer id=\"{id}\" name=\"{title}\" source=\"{source}\" providerKey=\"{provider}\" checked=\"{}\" expanded=\"1\"/>",
             if l.visible { "Qt::Checked" } else { "Qt::Unchecked" }
         );
         let kind = if l.vector {
@@ -357,13 +516,32 @@ pub fn write_project<W: Write>(mut w: W, project: &QgisProject) -> Result<(), Qg
         } else {
             "type=\"raster\""
         };
+        let srs = spatialrefsys(l.epsg)?;
+        let metadata = format!(
+            concat!(
+                "<resourceMetadata><identifier>{id}</identifier><parentidentifier></parentidentifier>",
+                "<language></language><type>dataset</type><title>{title}</title>",
+                "<abstract>{abs}</abstract><links/><fees></fees><encoding></encoding>",
+                "<crs>{srs}</crs><extent/></resourceMetadata>"
+            ),
+            id = id,
+            title = title,
+            abs = esc(&l.abstract_text),
+            srs = srs
+        );
         let _ = writeln!(
             layers,
-            "<maplayer {kind}><id>{id}</id><datasource>{source}</datasource><layername>{name}</layername><srs>{}</srs><provider>{provider}</provider>{}</maplayer>",
-            spatialrefsys(l.epsg)?,
-            renderer_xml(l.style).unwrap_or_default()
+            "<maplayer {kind}><id>{id}</id><datasource>{source}</datasource><layername>{title}</layername><srs>{srs}</srs>{metadata}<provider>{provider}</provider>{}</maplayer>",
+            renderer_xml(l.style, l.opacity).unwrap_or_default()
         );
     }
+    if open_group.is_some_and(|g| !g.is_empty()) {
+        tree.push_str("</layer-tree-group>\n");
+    }
+    let layouts = match &project.layout_title {
+        Some(title) => layout::layouts_xml(title, project.extent_m),
+        None => String::new(),
+    };
     let [x0, y0, x1, y1] = project.extent_m;
     write!(
         w,
@@ -377,6 +555,7 @@ pub fn write_project<W: Write>(mut w: W, project: &QgisProject) -> Result<(), Qg
             "<extent><xmin>{x0}</xmin><ymin>{y0}</ymin><xmax>{x1}</xmax><ymax>{y1}</ymax></extent>",
             "<rotation>0</rotation><destinationsrs>{srs}</destinationsrs><rendermaptile>0</rendermaptile></mapcanvas>\n",
             "<projectlayers>\n{layers}</projectlayers>\n",
+            "{layouts}",
             "<properties><Paths><Absolute type=\"bool\">false</Absolute></Paths>",
             "<SpatialRefSys><ProjectionsEnabled type=\"int\">1</ProjectionsEnabled></SpatialRefSys></properties>\n",
             "</qgis>\n"
@@ -388,9 +567,16 @@ pub fn write_project<W: Write>(mut w: W, project: &QgisProject) -> Result<(), Qg
         y0 = y0,
         x1 = x1,
         y1 = y1,
-        layers = layers
+        layers = layers,
+        layouts = layouts
     )?;
     Ok(())
+}
+
+/// The layer id of a layer named `name`: QGIS takes a layer id only if it is over 10
+/// characters long (else makes up one, and the layer tree loses its layers).
+fn layer_id(name: &str) -> String {
+    format!("{}_atoll_layer", esc(name))
 }
 
 #[cfg(test)]
@@ -398,13 +584,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn robust_range_edges() {
-        assert_eq!(robust_range(&[]), None);
-        assert_eq!(robust_range(&[f32::NAN]), None);
-        assert_eq!(robust_range(&[3.0]), Some([3.0, 4.0]));
-        // 1000 values 0..999: ranks 20 and 979.
-        let v: Vec<f32> = (0..1000).rev().map(|i| i as f32).collect();
-        assert_eq!(robust_range(&v), Some([20.0, 979.0]));
+    fn rgb_stretch_edges() {
+        assert_eq!(rgb_stretch([]), None);
+        assert_eq!(rgb_stretch([[255, 255, 255]]), Some([[254; 3], [255; 3]]));
+        assert_eq!(rgb_stretch([[9, 9, 9]]), Some([[9; 3], [10; 3]]));
+        assert_eq!(rgb_stretch([[0, 200, 7]]), Some([[0; 3], [200; 3]]));
     }
 
     #[test]
@@ -415,18 +599,22 @@ mod tests {
             extent_m: [1.0, 2.0, 3.0, 4.0],
             layers: vec![
                 ProjectLayer::vector("coastline", "coastline.geojson", 4326, Style::Outline),
-                ProjectLayer {
-                    visible: false,
-                    ..ProjectLayer::raster("footprint", "footprint.tif", 32618, Style::Footprint)
-                },
                 ProjectLayer::raster(
                     "heightmap",
                     "heightmap.tif",
                     32618,
                     Style::Heights([1.0, 9.5]),
-                ),
-                ProjectLayer::raster("orthophoto", "orthophoto.tif", 32618, Style::Default),
+                )
+                .in_group("Rasters")
+                .with_opacity(0.5)
+                .described("heights <m>"),
+                ProjectLayer::raster("orthophoto", "orthophoto.tif", 32618, Style::Default)
+                    .in_group("Rasters"),
+                ProjectLayer::raster("footprint", "footprint.tif", 32618, Style::Footprint)
+                    .in_group("Rasters")
+                    .hidden(),
             ],
+            layout_title: None,
         };
         let mut out = Vec::new();
         write_project(&mut out, &p).unwrap();
@@ -444,8 +632,14 @@ mod tests {
             );
         }
         assert_eq!(xml.matches("<maplayer ").count(), 4);
-        assert_eq!(xml.matches("<authid>EPSG:32618</authid>").count(), 5);
-        assert_eq!(xml.matches("<authid>EPSG:4326</authid>").count(), 1);
+        // The project, the canvas, and each layer's own and its metadata's.
+        assert_eq!(xml.matches("<authid>EPSG:32618</authid>").count(), 8);
+        assert_eq!(xml.matches("<authid>EPSG:4326</authid>").count(), 2);
+        assert_eq!(xml.matches("<layer-tree-group name=\"Rasters\"").count(), 1);
+        assert_eq!(xml.matches("</layer-tree-group>").count(), 2);
+        assert!(xml.contains("<abstract>heights &lt;m&gt;</abstract>"));
+        assert!(xml.contains("opacity=\"0.5\""));
+        assert!(!xml.contains("<Layouts>"));
         assert!(xml.contains("checked=\"Qt::Unchecked\""));
         assert!(xml.contains("classificationMax=\"9.5\""));
         assert!(xml.contains("<Absolute type=\"bool\">false</Absolute>"));
@@ -463,12 +657,17 @@ mod tests {
 
     #[test]
     fn styles_are_complete_documents() {
-        for q in [heightmap_qml([0.0, 10.0]), footprint_qml(), coastline_qml()] {
+        for q in [
+            heightmap_qml([0.0, 10.0]),
+            orthophoto_qml([[0; 3], [255; 3]]),
+            footprint_qml(),
+            coastline_qml(),
+        ] {
             assert!(q.starts_with("<!DOCTYPE qgis"));
             assert!(q.trim_end().ends_with("</qgis>"));
         }
         let h = heightmap_qml([0.0, 10.0]);
-        assert_eq!(h.matches("<item ").count(), HEIGHT_RAMP.len());
+        assert_eq!(h.matches("<item ").count(), VIRIDIS.len());
         assert!(h.contains("value=\"5\"") && h.contains("label=\"10.00 m\""));
     }
 }

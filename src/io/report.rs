@@ -210,6 +210,9 @@ pub struct ProductsReport {
     pub height_datum: String,
     /// Height of that datum above mean sea level (the GES altitude datum), metres.
     pub height_datum_offset_m: f64,
+    /// The range of the products' height ramp, metres (heightmap.png, report.html's colour bar,
+    /// the QGIS styles; [`Products::height_display_range_m`]); `None` without heights.
+    pub height_display_range_m: Option<[f64; 2]>,
     /// Island cells holding points.
     pub cells_occupied: usize,
     /// Island cells filled by natural-neighbour interpolation.
@@ -256,6 +259,7 @@ impl ProductsReport {
             rows: g.rows,
             height_datum: crate::io::las::height_words(p.sea_level.height_m),
             height_datum_offset_m: p.sea_level.height_m,
+            height_display_range_m: p.height_display_range_m(),
             cells_occupied: p.rasters.occupied_cells,
             cells_filled: p.rasters.filled_cells,
             outliers: p.outliers.as_ref().map(|(cfg, stats)| OutliersReport {

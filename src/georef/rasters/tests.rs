@@ -306,7 +306,11 @@ fn write_sample_products_for_gdal() {
     );
     write(
         "heightmap.png",
-        crate::io::preview::heightmap_png(&p.height_m).unwrap(),
+        crate::io::preview::heightmap_png(
+            &p.height_m,
+            crate::io::height_ramp::display_range(&p.height_m.data).unwrap_or([0.0, 1.0]),
+        )
+        .unwrap(),
     );
     write(
         "island.laz",

@@ -136,14 +136,25 @@ pub(crate) fn map_svg(
     out
 }
 
-/// Horizontal gray legend from `min_m` (black) to `max_m` (white), metres.
-pub(crate) fn gray_legend_svg(min_m: f64, max_m: f64, datum: &str) -> String {
+/// Horizontal colour bar of the products' height ramp (viridis, [`crate::io::height_ramp`])
+/// from `min_m` to `max_m`, metres, ticked at both ends and the middle (centimetres, as in
+/// QGIS's legend), captioned `legend` (the ramp's legend text) and, below it, `datum`.
+pub(crate) fn ramp_legend_svg(min_m: f64, max_m: f64, legend: &str, datum: &str) -> String {
+    use crate::io::height_ramp::VIRIDIS;
     let (w, bar_w) = (360.0, 300.0);
     let mid = 0.5 * (min_m + max_m);
+    let mut stops = String::new();
+    for (i, [r, g, b]) in VIRIDIS.iter().enumerate() {
+        let _ = write!(
+            stops,
+            "<stop offset=\"{}\" stop-color=\"#{r:02x}{g:02x}{b:02x}\"/>",
+            i as f64 / (VIRIDIS.len() - 1) as f64
+        );
+    }
     let mut out = format!(
-        "<svg class=\"legend\" viewBox=\"0 0 {w} 52\" width=\"{w}\" height=\"52\" role=\"img\" aria-label=\"height legend\">\
-         <defs><linearGradient id=\"gray\" x1=\"0\" x2=\"1\" y1=\"0\" y2=\"0\"><stop offset=\"0\" stop-color=\"#000\"/><stop offset=\"1\" stop-color=\"#fff\"/></linearGradient></defs>\
-         <rect x=\"10\" y=\"4\" width=\"{bar_w}\" height=\"16\" fill=\"url(#gray)\" stroke=\"#333\"/>"
+        "<svg class=\"legend\" viewBox=\"0 0 {w} 66\" width=\"{w}\" height=\"66\" role=\"img\" aria-label=\"height legend\">\
+         <defs><linearGradient id=\"height-ramp\" x1=\"0\" x2=\"1\" y1=\"0\" y2=\"0\">{stops}</linearGradient></defs>\
+         <rect x=\"10\" y=\"4\" width=\"{bar_w}\" height=\"16\" fill=\"url(#height-ramp)\" stroke=\"#333\"/>"
     );
     for (x, v, anchor) in [
         (10.0, min_m, "start"),
@@ -153,12 +164,14 @@ pub(crate) fn gray_legend_svg(min_m: f64, max_m: f64, datum: &str) -> String {
         let _ = write!(
             out,
             "<line x1=\"{x}\" x2=\"{x}\" y1=\"20\" y2=\"25\" stroke=\"#333\"/><text x=\"{x}\" y=\"37\" font-size=\"12\" text-anchor=\"{anchor}\">{} m</text>",
-            fmt_num(v, 1)
+            fmt_num(v, 2)
         );
     }
     let _ = write!(
         out,
-        "<text x=\"10\" y=\"50\" font-size=\"11\" fill=\"#555\">{}</text></svg>",
+        "<text class=\"legend-text\" x=\"10\" y=\"51\" font-size=\"12\">{}</text>\
+         <text x=\"10\" y=\"64\" font-size=\"11\" fill=\"#555\">{}</text></svg>",
+        escape(legend),
         escape(datum)
     );
     out

@@ -76,6 +76,7 @@ fn sample_report() -> HtmlReport {
             [v, v, v]
         })),
         height_range_m: Some([0.0, 84.5]),
+        height_legend: "height above mean sea level (m), 0.00-84.50".into(),
         height_datum: "the WGS 84 ellipsoid".into(),
         residuals_m,
         dropped_frames: vec![11, 30, 400],
@@ -168,7 +169,9 @@ fn figures_appear() {
         "0.412 m",
         "D = 1.072",
         "Dropped from the fit: frames 11, 30.",
-        "84.5 m",
+        "84.50 m",
+        "height above mean sea level (m), 0.00-84.50",
+        "height-ramp",
         "Umeyama",
         "visibility-normalised",
         "density-normalised",
