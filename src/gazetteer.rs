@@ -22,6 +22,7 @@ pub mod coast;
 pub mod describe;
 mod features;
 mod fold;
+pub mod geonames;
 mod table;
 
 pub use fold::fold_name;
@@ -281,6 +282,22 @@ pub enum GazetteerError {
     /// A bare geometry has no name.
     #[error("gazetteer GeoJSON is a bare geometry without a name: wrap it in a Feature with a \"name\" property")]
     BareGeometry,
+    /// A GeoNames dump line is malformed.
+    #[error("GeoNames gazetteer {path} line {line}: {message}")]
+    GeoNames {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A zipped file: no zip reader is built in.
+    #[error("gazetteer file {path} is a zip archive: unzip it (GeoNames: allCountries.txt or XX.txt) and give the .txt")]
+    Zipped {
+        /// The file.
+        path: String,
+    },
     /// A GeoJSON feature is not a usable place.
     #[error("gazetteer GeoJSON feature {index}: {message}")]
     BadFeature {
@@ -346,8 +363,9 @@ impl Gazetteer {
             .clone()
     }
 
-    /// The embedded gazetteer plus a user file (CSV, or GeoJSON when the name ends in
-    /// `.geojson`/`.json` or the text starts with `{`).
+    /// The embedded gazetteer plus a user file (CSV, GeoJSON when the name ends in
+    /// `.geojson`/`.json` or the text starts with `{`, or a GeoNames dump, recognised by its 19
+    /// tab-separated columns and read line by line: [`geonames`]).
     pub fn with_user_file(path: impl AsRef<Path>) -> Result<Gazetteer, GazetteerError> {
         let mut g = Gazetteer::embedded();
         g.add_user_file(path)?;
@@ -358,10 +376,35 @@ impl Gazetteer {
     pub fn add_user_file(&mut self, path: impl AsRef<Path>) -> Result<usize, GazetteerError> {
         let path = path.as_ref();
         let shown = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| GazetteerError::Io {
+        let io = |source| GazetteerError::Io {
             path: shown.clone(),
             source,
-        })?;
+        };
+        // A GeoNames dump (19 tab-separated columns) is streamed, never read whole.
+        let mut file = std::io::BufReader::new(std::fs::File::open(path).map_err(io)?);
+        let head = std::io::BufRead::fill_buf(&mut file).map_err(io)?;
+        if head.starts_with(b"PK\x03\x04") {
+            return Err(GazetteerError::Zipped { path: shown });
+        }
+        let first_line = head.split(|b| *b == b'\n').next().unwrap_or_default();
+        if geonames::is_geonames_line(&String::from_utf8_lossy(first_line)) {
+            let label = path
+                .file_name()
+                .map_or_else(|| shown.clone(), |n| n.to_string_lossy().into_owned());
+            let places = geonames::read_geonames(file, &label).map_err(|e| match e {
+                GazetteerError::GeoNames { line, message, .. } => GazetteerError::GeoNames {
+                    path: shown.clone(),
+                    line,
+                    message,
+                },
+                e => e,
+            })?;
+            let n = places.len();
+            self.add_places(places);
+            return Ok(n);
+        }
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut file, &mut bytes).map_err(io)?;
         let text = String::from_utf8(bytes).map_err(|_| GazetteerError::NotUtf8)?;
         let ext = path
             .extension()

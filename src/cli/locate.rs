@@ -31,7 +31,8 @@ pub struct LocateArgs {
     pub max_distance: f64,
     /// A user gazetteer to search too: CSV (name, lat, lon columns; optional alt_names,
     /// region, bbox or west/south/east/north, area_m2, source) or GeoJSON (Point or Polygon
-    /// features with a "name" property). Repeatable.
+    /// features with a "name" property), or a GeoNames dump (allCountries.txt or XX.txt, plain
+    /// text, read line by line; its islands: feature class T). Repeatable.
     #[arg(long, value_name = "FILE")]
     pub gazetteer: Vec<PathBuf>,
     /// Most candidates or suggestions listed.

@@ -58,7 +58,8 @@ pub struct PlanArgs {
     /// the gazetteer's).
     #[arg(long)]
     pub extent: Option<f64>,
-    /// Extra gazetteer file (CSV with name,lat,lon columns, or GeoJSON), searched with the embedded one.
+    /// Extra gazetteer file (CSV with name,lat,lon columns, GeoJSON, or a GeoNames dump such as
+    /// allCountries.txt, streamed), searched with the embedded one.
     #[arg(long)]
     pub gazetteer: Option<PathBuf>,
 }
@@ -72,7 +73,8 @@ fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
     match (&args.name, args.lat, args.lon) {
         (Some(name), _, _) => {
             let g = match &args.gazetteer {
-                Some(path) => Gazetteer::with_user_file(path)?,
+                Some(path) => Gazetteer::with_user_file(path)
+                    .with_context(|| format!("loading --gazetteer {}", path.display()))?,
                 None => Gazetteer::embedded(),
             };
             let place = g.locate(name)?;
@@ -80,13 +82,30 @@ fn site(args: &PlanArgs, ui: &Ui) -> anyhow::Result<Site> {
             let extent_m = match args.extent {
                 Some(e) => e,
                 None if place.extent_m() > 0.0 => place.extent_m(),
-                None => {
-                    ui.say(&format!(
+                // A point (a GeoNames island): the GSHHG island polygon holding it, when it
+                // is one small enough to orbit; else the default size, with a warning.
+                None => match site_at_point(
+                    &g,
+                    place.latitude_deg,
+                    place.longitude_deg,
+                    &CoastConfig::default(),
+                ) {
+                    Ok(PointSite::Island { site, hit, .. }) if hit.distance_m == 0.0 => {
+                        ui.say(&format!(
+                            "{}: size from the coastline outline ({})",
+                            place.name,
+                            hit_text(&hit, None)
+                        ));
+                        site.extent_m
+                    }
+                    _ => {
+                        ui.say(&format!(
                         "warning: the gazetteer has no size for {}; assuming {DEFAULT_EXTENT_M} m (give --extent)",
                         place.name
                     ));
-                    DEFAULT_EXTENT_M
-                }
+                        DEFAULT_EXTENT_M
+                    }
+                },
             };
             ui.say(&format!("island: {}", place.describe()));
             Ok(Site {
