@@ -3,6 +3,8 @@
 //! (`.ci/run` installs Debian's gdal-bin so they run in CI).
 
 mod common;
+#[path = "products/copc.rs"]
+mod copc;
 #[path = "products/leaks.rs"]
 mod leaks;
 #[path = "products/qgis.rs"]
