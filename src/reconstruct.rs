@@ -15,9 +15,14 @@ mod cloud;
 mod fit;
 #[cfg(test)]
 mod tests;
+mod vggt;
 
 pub use cloud::{estimate_intrinsics, select_points, sigmoid, CloudConfig};
 pub use fit::{fit_sim3_huber, weighted_umeyama, FitReport};
+pub use vggt::{
+    decode_pose_encoding, encode_pose, unproject_depth, vggt_conf_logit, DecodedCamera,
+    POSE_ENCODING_LEN,
+};
 
 /// Why chunks could not be planned or merged.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
