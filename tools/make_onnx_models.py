@@ -22,6 +22,10 @@ helper API only (no training, no torch) so that their outputs are known function
   sam2_decoder.onnx, efficient_sam_vitt_encoder.onnx / efficient_sam_vitt_decoder.onnx: tiny
   SAM-family pairs with the public exports' tensor names whose best mask is the green pixels
   near the first prompt point (tools/sam_models.py).
+- vggt_orbit.onnx, a VGGT-like reconstructor with the public export's tensor names, ranks and
+  dtypes (`input_images` S×3×H×W → `pose_enc`, `depth`, `depth_conf`, `world_points`,
+  `world_points_conf`) answering from the same orbit in VGGT's conventions: the chunk's first
+  camera as the world at a random scale, world-to-camera pose encodings (tools/vggt_model.py).
 
 orbit.json records the pose table, the camera model and the island disc that the tests render
 and measure against.
@@ -36,6 +40,7 @@ import onnx
 from onnx import TensorProto, helper, numpy_helper
 
 import sam_models
+import vggt_model
 
 OPSET = 17
 IR_VERSION = 8
@@ -311,6 +316,8 @@ def main():
     save(bad_rank_model(), "bad_rank.onnx")
     for name, m in sam_models.all_models():
         save(m, name)
+    producer = "atoll tools/make_onnx_models.py"
+    save(vggt_model.vggt_model(poses, FOV_VERTICAL_DEG, OPSET, producer), "vggt_orbit.onnx")
     orbit = {
         "description": "Truth of pi3_orbit.onnx: camera-to-world poses (row-major 4x4, ENU "
         "metres at origin, OpenCV axes) of the frame whose red channel is index/255; pinhole "
