@@ -1,6 +1,7 @@
 //! ONNX Runtime inference through `ort` (loaded at run time, `load-dynamic`): finding the
 //! library, sessions on the CPU or the CUDA execution provider, and the two model signatures
-//! atoll runs — a Pi3-style reconstructor ([`Pi3Model`]), a binary segmenter
+//! atoll runs — a Pi3-style or VGGT reconstructor ([`Pi3Model`], [`VggtModel`], either as a
+//! [`Reconstructor`] told apart by its outputs), a binary segmenter
 //! ([`Segmenter`]) and a promptable SAM-family encoder and decoder ([`PromptedSegmenter`]). This is the only module that uses `ort`; `docs/inference.md` documents the
 //! signatures and how to export models.
 //!
@@ -11,17 +12,21 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
+mod kind;
 mod library;
 mod pi3;
 mod sam;
 mod segmenter;
 mod session;
+mod vggt;
 
+pub use kind::{detect_kinds, ChunkOutput, ModelKind, Reconstructor};
 pub use library::{find_library, LibrarySource, ORT_MINOR_VERSION, PIP_ONNXRUNTIME_VERSION};
 pub use pi3::{Pi3Model, PI3_OUTPUTS};
 pub use sam::{Candidates, Embeddings, PromptedSegmenter};
 pub use segmenter::{Segmenter, SegmenterLogits};
 pub use session::{InputValues, Model, NamedInput, OutputTensor, TensorInfo};
+pub use vggt::{VggtModel, VGGT_DEPTH_OUTPUTS, VGGT_POINT_OUTPUTS, VGGT_POSE_OUTPUT};
 
 /// Why inference could not run. Each message says what to do.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -460,6 +460,8 @@ pub(crate) struct ModelRun<'a> {
     pub input_size: (usize, usize),
     /// Time spent in the model, seconds.
     pub model_s: f64,
+    /// The reconstruction model's kind (`pi3`, `vggt`), for `reconstruct`.
+    pub model_kind: Option<&'static str>,
 }
 
 /// Writes the model stage's `inference.json` into `output` and commits it; returns the record.
@@ -481,6 +483,7 @@ pub(crate) fn commit_model_run(
         input_height: run.input_size.1 as u32,
         total_ms,
         per_frame_ms: total_ms / run.frames.max(1) as f64,
+        model_kind: run.model_kind.map(str::to_string),
         chunks,
         prompted,
     };

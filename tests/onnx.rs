@@ -254,6 +254,7 @@ fn chunk_merging_recovers_one_consistent_frame() {
     let inf = read_json(&out.join("inference.json"));
     let chunks = inf["chunks"].as_array().unwrap();
     assert_eq!(chunks.len(), 6);
+    assert_eq!(inf["model_kind"], "pi3", "told from the outputs");
     assert_eq!(
         (inf["input_width"].as_u64(), inf["input_height"].as_u64()),
         (Some(56), Some(28))
@@ -557,7 +558,11 @@ fn bad_models_and_frames_are_one_clear_line() {
     if !runtime() {
         return;
     }
-    fails_with(&rec("frames", &model("bad_rank.onnx")), "rank 5, B×N×3×H×W");
+    // Told from its outputs: a graph that is neither kind is one line naming what each wants.
+    fails_with(
+        &rec("frames", &model("bad_rank.onnx")),
+        "neither a Pi3 nor a VGGT graph: its outputs are [\"points\"]; a Pi3 model returns",
+    );
     fails_with(
         &rec("frames", &h.path("missing.onnx")),
         "cannot load the ONNX model: no such file",
@@ -568,7 +573,10 @@ fn bad_models_and_frames_are_one_clear_line() {
         "cannot load the ONNX model",
     );
     // A segmenter handed to reconstruct: wrong signature.
-    fails_with(&rec("frames", &model("segment_green.onnx")), "rank 5");
+    fails_with(
+        &rec("frames", &model("segment_green.onnx")),
+        "neither a Pi3 nor a VGGT graph: its outputs are [\"logits\"]",
+    );
     // --device cuda: works only with a CUDA build of ONNX Runtime; otherwise one clear line.
     let r = h.atoll([
         "segment",
@@ -584,4 +592,134 @@ fn bad_models_and_frames_are_one_clear_line() {
     if r.code() != 0 {
         fails_with(&r, "the CUDA execution provider is not available");
     }
+}
+
+#[test]
+fn the_model_kind_is_told_from_the_outputs() {
+    if !runtime() {
+        return;
+    }
+    use atoll::infer::{ModelKind, Reconstructor, SessionConfig};
+    let cfg = SessionConfig::default();
+    for (file, kind) in [
+        ("pi3_orbit.onnx", ModelKind::Pi3),
+        ("vggt_orbit.onnx", ModelKind::Vggt),
+    ] {
+        let m = Reconstructor::load(&model(file), &cfg, None).unwrap();
+        assert_eq!(m.kind(), kind, "{file}");
+        // Naming the kind it is also works.
+        let m = Reconstructor::load(&model(file), &cfg, Some(kind)).unwrap();
+        assert_eq!(m.kind(), kind, "{file}");
+    }
+    // The wrong kind named: refused with one line listing the outputs and each kind's.
+    let h = Harness::new();
+    render_frames(&orbit(), &h.path("frames"), 3);
+    let r = h.atoll([
+        "reconstruct",
+        "--frames",
+        "frames",
+        "--model",
+        s(&model("vggt_orbit.onnx")),
+        "--out",
+        "rec",
+        "--width",
+        "56",
+        "--model-kind",
+        "pi3",
+    ]);
+    fails_with(
+        &r,
+        "--model-kind pi3 but the graph's outputs are [\"pose_enc\", \"depth\", \"depth_conf\", \
+         \"world_points\", \"world_points_conf\"]; a Pi3 model returns [\"points\", \"conf\", \
+         \"camera_poses\"], a VGGT model returns \"pose_enc\" with",
+    );
+    assert!(!h.path("rec").exists(), "nothing written");
+}
+
+#[test]
+fn vggt_reconstruction_then_run_gives_the_island_area() {
+    if !runtime() {
+        return;
+    }
+    let o = orbit();
+    let h = Harness::new();
+    let n = 40;
+    let scene = h.path("scene");
+    let frames = scene.join("footage/frames");
+    render_frames(&o, &frames, n);
+    write_orbit_tracking(&o, &scene.join("footage/tracking.json"), n);
+    std::fs::create_dir_all(scene.join("models")).unwrap();
+    std::fs::copy(
+        model("segment_green.onnx"),
+        scene.join("models/segment.onnx"),
+    )
+    .unwrap();
+    let rec = scene.join("reconstruction");
+    h.atoll([
+        "reconstruct",
+        "--frames",
+        s(&frames),
+        "--model",
+        s(&model("vggt_orbit.onnx")),
+        "--out",
+        s(&rec),
+        "--width",
+        "112",
+        "--chunk",
+        "16",
+        "--overlap",
+        "8",
+        "--sample-ratio",
+        "0.5",
+    ])
+    .success();
+    let inf = read_json(&rec.join("inference.json"));
+    assert_eq!(inf["model_kind"], "vggt");
+    let chunks = inf["chunks"].as_array().unwrap();
+    assert_eq!(chunks.len(), 4);
+    // Every chunk came in its own frame and scale, and was merged back.
+    assert!(chunks[1..]
+        .iter()
+        .all(|c| (c["scale"].as_f64().unwrap() - 1.0).abs() > 1e-3));
+    let got = read_reconstruction_dir(&rec).unwrap();
+    assert_eq!(got.poses.len(), n);
+    let src: Vec<Vector3<f64>> = got.poses.iter().map(|p| p.centre).collect();
+    let dst: Vec<Vector3<f64>> = o.poses[..n]
+        .iter()
+        .map(|m| m.fixed_view::<3, 1>(0, 3).into())
+        .collect();
+    let sim = umeyama(&src, &dst).unwrap();
+    let worst = src
+        .iter()
+        .zip(&dst)
+        .map(|(a, b)| (sim.apply(a) - b).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 0.05,
+        "camera centres off by {worst} m after one similarity"
+    );
+    // Intrinsics from the field of view at the model size 112×56.
+    let f = 56.0 / (2.0 * (o.fov_vertical_deg.to_radians() / 2.0).tan());
+    for k in got.intrinsics.unwrap() {
+        for (g, want) in k.iter().zip([f, f, 56.0, 28.0]) {
+            assert!((g - want).abs() < 1e-3, "{k:?}");
+        }
+    }
+    // `atoll run` measures it with masks made from the scene's segmenter.
+    let out = h.path("out");
+    h.atoll(["run", s(&scene), "--out", s(&out), "--no-products"])
+        .success();
+    let report = read_json(&out.join("report.json"));
+    let truth = std::f64::consts::PI * o.island_radius_m.powi(2);
+    let area = report["area_m2"].as_f64().unwrap();
+    println!(
+        "VGGT reconstruct → run: area {area:.0} m² vs truth {truth:.0} m² ({:+.2} %), \
+         alignment RMSE {} m, {} ms per frame (tiny graph: plumbing, not model cost)",
+        100.0 * (area / truth - 1.0),
+        report["alignment"]["rmse_m"],
+        inf["per_frame_ms"]
+    );
+    assert!((area / truth - 1.0).abs() < 0.03, "{area} vs {truth}");
+    assert!(report["alignment"]["rmse_m"].as_f64().unwrap() < 0.01);
+    assert_eq!(report["inference"]["reconstruct"]["model_kind"], "vggt");
 }

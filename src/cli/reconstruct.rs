@@ -1,11 +1,12 @@
-//! `atoll reconstruct --frames DIR --model MODEL.onnx --out DIR`: a Pi3-style ONNX model run on
+//! `atoll reconstruct --frames DIR --model MODEL.onnx --out DIR`: a Pi3-style or VGGT ONNX
+//! model run on
 //! overlapping chunks of frames, the chunks merged into one similarity frame, written as a
 //! Pi-Long folder that `atoll measure` reads.
 
 use super::ui::Ui;
 use super::UsageError;
 use anyhow::Result;
-use atoll::infer::{Device, SessionConfig};
+use atoll::infer::{Device, ModelKind, SessionConfig};
 use atoll::io::report::InferenceRecord;
 use atoll::pipeline::reconstruct::{reconstruct_folder, ReconstructRunConfig, DEFAULT_MODEL_WIDTH};
 use atoll::reconstruct::{CloudConfig, MergeConfig};
@@ -30,13 +31,37 @@ impl DeviceArg {
     }
 }
 
+/// Which reconstruction model a graph is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum ModelKindArg {
+    /// Told from the graph's outputs (Pi3: points, conf, camera_poses; VGGT: pose_enc with
+    /// world_points or depth).
+    #[default]
+    Auto,
+    /// A Pi3-style model.
+    Pi3,
+    /// A VGGT model.
+    Vggt,
+}
+
+impl ModelKindArg {
+    /// The library's kind; `None` for auto.
+    pub fn kind(self) -> Option<ModelKind> {
+        match self {
+            ModelKindArg::Auto => None,
+            ModelKindArg::Pi3 => Some(ModelKind::Pi3),
+            ModelKindArg::Vggt => Some(ModelKind::Vggt),
+        }
+    }
+}
+
 /// Arguments of `atoll reconstruct`.
 #[derive(Debug, clap::Args)]
 pub struct ReconstructArgs {
     /// Folder of rendered frames (PNG or JPEG), one per frame, in natural name order.
     #[arg(long, value_name = "DIR")]
     pub frames: PathBuf,
-    /// Pi3-style ONNX model (docs/inference.md).
+    /// Pi3-style or VGGT ONNX model (docs/inference.md).
     #[arg(long, value_name = "MODEL.onnx")]
     pub model: PathBuf,
     /// Output Pi-Long folder (created when missing).
@@ -79,6 +104,9 @@ pub struct ReconstructOptions {
     /// ONNX Runtime intra-op threads (default: one per core).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// The model's kind, when its outputs do not tell.
+    #[arg(long, value_enum, default_value_t = ModelKindArg::Auto)]
+    pub model_kind: ModelKindArg,
 }
 
 impl Default for ReconstructOptions {
@@ -96,6 +124,7 @@ impl Default for ReconstructOptions {
             chunk_clouds: false,
             device: DeviceArg::Cpu,
             threads: None,
+            model_kind: ModelKindArg::Auto,
         }
     }
 }
@@ -113,6 +142,7 @@ impl ReconstructOptions {
                 threads: self.threads,
             },
             chunk_clouds: self.chunk_clouds,
+            model_kind: self.model_kind.kind(),
         };
         config.validate().map_err(super::bad_setting)?;
         Ok(config)

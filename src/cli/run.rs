@@ -9,7 +9,7 @@
 //! the orbit's point of interest (from the scene's tracking).
 
 use super::measure::{measure_to, MeasureOptions};
-use super::reconstruct::{reconstruct_to, DeviceArg, ReconstructOptions};
+use super::reconstruct::{reconstruct_to, DeviceArg, ModelKindArg, ReconstructOptions};
 use super::segment::{segment_prompted_to, segment_to, PromptOptions, SegmentOptions};
 use super::ui::Ui;
 use anyhow::{bail, Context, Result};
@@ -28,7 +28,7 @@ pub struct RunArgs {
     /// Output folder (created when missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Pi3-style ONNX model, used when the scene has frames but no reconstruction/
+    /// Pi3-style or VGGT ONNX model, used when the scene has frames but no reconstruction/
     /// (default: SCENE/models/reconstruct.onnx).
     #[arg(long, value_name = "MODEL.onnx")]
     pub reconstruct_model: Option<PathBuf>,
@@ -56,6 +56,9 @@ pub struct RunArgs {
     /// Reconstruction model input width, pixels (multiple of 14).
     #[arg(long, default_value_t = atoll::pipeline::reconstruct::DEFAULT_MODEL_WIDTH, value_name = "PX")]
     pub model_width: usize,
+    /// Reconstruction model's kind, when its outputs do not tell.
+    #[arg(long, value_enum, default_value_t = ModelKindArg::Auto)]
+    pub model_kind: ModelKindArg,
     /// Reconstruction: fraction of the confident points kept (Pi-Long's sample_ratio).
     #[arg(long, default_value_t = atoll::reconstruct::CloudConfig::default().sample_ratio, value_name = "F")]
     pub sample_ratio: f64,
@@ -93,6 +96,7 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
                 width: args.model_width,
                 sample_ratio: args.sample_ratio,
                 device: args.device,
+                model_kind: args.model_kind,
                 ..ReconstructOptions::default()
             };
             reconstruct_to(frames, model, out, &options, ui).map(|_| ())

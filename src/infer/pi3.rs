@@ -29,7 +29,11 @@ impl Pi3Model {
     /// println!("fixed input size: {:?}", m.fixed_size());
     /// ```
     pub fn load(path: &Path, config: &SessionConfig) -> Result<Pi3Model, InferError> {
-        let model = Model::load(path, config)?;
+        Pi3Model::from_model(Model::load(path, config)?)
+    }
+
+    /// Checks a loaded model's signature, as [`Pi3Model::load`] does.
+    pub fn from_model(model: Model) -> Result<Pi3Model, InferError> {
         let [input] = model.inputs() else {
             return Err(model.signature_error(format!(
                 "a Pi3-style model takes exactly one input (frames B×N×3×H×W), this one takes {}",

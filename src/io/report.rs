@@ -620,6 +620,10 @@ pub struct InferenceRecord {
     pub total_ms: f64,
     /// `total_ms / frames`.
     pub per_frame_ms: f64,
+    /// The reconstruction model's kind, `pi3` or `vggt`, for `reconstruct` (absent in
+    /// records written before VGGT was supported: those were Pi3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_kind: Option<String>,
     /// Chunk merging, for `reconstruct`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chunks: Option<Vec<ChunkRecord>>,
@@ -682,7 +686,7 @@ pub struct InferenceReport {
 /// let r = InferenceRecord {
 ///     stage: "segment".into(), model: "m.onnx".into(), device: "cpu".into(),
 ///     onnxruntime: "1.22.1".into(), frames: 2, runs: 2, input_width: 56, input_height: 28,
-///     total_ms: 3.0, per_frame_ms: 1.5, chunks: None, prompted: None,
+///     total_ms: 3.0, per_frame_ms: 1.5, model_kind: None, chunks: None, prompted: None,
 /// };
 /// let mut out = Vec::new();
 /// write_inference(&mut out, &r).unwrap();

@@ -221,6 +221,7 @@ pub fn segment_prompted_folder(
         runs: paths.len() as u64,
         input_size: (letterbox.input.0 as usize, letterbox.input.1 as usize),
         model_s,
+        model_kind: None,
     };
     Ok(commit_model_run(output, run, None, Some(prompted))?)
 }

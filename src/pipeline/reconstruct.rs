@@ -1,10 +1,10 @@
-//! `atoll reconstruct` as one library call: a Pi3-style ONNX model run on overlapping chunks of
+//! `atoll reconstruct` as one library call: a Pi3-style or VGGT ONNX model run on overlapping chunks of
 //! frames, the chunks merged into one similarity frame ([`crate::reconstruct`]), written as the
 //! Pi-Long folder that [`super::measure_scene`] reads.
 
 use crate::camera::Pose;
 use crate::cloud::PointCloud;
-use crate::infer::{InferError, Pi3Model, SessionConfig};
+use crate::infer::{InferError, ModelKind, Reconstructor, SessionConfig};
 use crate::io::frames::{frames_size, list_frames, read_frame, to_tensor, FrameError, FrameTensor};
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::pilong::{write_reconstruction, Reconstruction};
@@ -33,6 +33,8 @@ pub struct ReconstructRunConfig {
     pub session: SessionConfig,
     /// Also write each chunk's own cloud as `pcd/{i}_pcd.ply`.
     pub chunk_clouds: bool,
+    /// The model's kind; `None` tells it from the graph's outputs.
+    pub model_kind: Option<ModelKind>,
 }
 
 impl Default for ReconstructRunConfig {
@@ -44,6 +46,7 @@ impl Default for ReconstructRunConfig {
             model_width: DEFAULT_MODEL_WIDTH,
             session: SessionConfig::default(),
             chunk_clouds: false,
+            model_kind: None,
         }
     }
 }
@@ -89,7 +92,7 @@ pub fn reconstruct_folder(
 ) -> Result<InferenceRecord, ReconstructRunError> {
     let paths = list_frames(frames)?;
     let (fw, fh) = frames_size(&paths)?;
-    let mut model = Pi3Model::load(model_path, &cfg.session)?;
+    let mut model = Reconstructor::load(model_path, &cfg.session, cfg.model_kind)?;
     let (mw, mh) = model
         .fixed_size()
         .unwrap_or_else(|| model_input_size(fw, fh, cfg.model_width));
@@ -110,9 +113,11 @@ pub fn reconstruct_folder(
         }
     }
     log::info!(
-        "{} frames of {fw}×{fh} at {mw}×{mh} in {} chunks, ONNX Runtime {} ({}) on {}",
+        "{} frames of {fw}×{fh} at {mw}×{mh} in {} chunks with a {} model, ONNX Runtime {} ({}) \
+         on {}",
         paths.len(),
         plan.len(),
+        model.kind().name(),
         model.model().runtime().version,
         model.model().runtime().path.display(),
         cfg.session.device.name()
@@ -142,7 +147,8 @@ pub fn reconstruct_folder(
             colors.extend_from_slice(&t.rgb);
         }
         let t = Instant::now();
-        let mut pred = model.predict(input, c.frames.len(), mw, mh)?;
+        let out = model.predict(input, c.frames.len(), mw, mh)?;
+        let (mut pred, model_k) = (out.prediction, out.intrinsics);
         model_s += t.elapsed().as_secs_f64();
         let step = merger.push(c.frames.clone(), &mut pred).map_err(|source| {
             ReconstructRunError::MergeChunk {
@@ -161,7 +167,12 @@ pub fn reconstruct_folder(
                 continue;
             };
             poses.push(*pose);
-            intrinsics.push(estimate_intrinsics(points, conf, pose, mw, mh));
+            // VGGT's come from its field of view, Pi3's from the points.
+            let k = match &model_k {
+                Some(ks) => ks.get(i).copied(),
+                None => estimate_intrinsics(points, conf, pose, mw, mh),
+            };
+            intrinsics.push(k);
         }
         let part = select_points(&pred, local, Some(&colors), &cfg.cloud, k)?;
         cloud.positions.extend_from_slice(&part.positions);
@@ -212,6 +223,7 @@ pub fn reconstruct_folder(
         runs: plan.len() as u64,
         input_size: (mw, mh),
         model_s,
+        model_kind: Some(model.kind().name()),
     };
     Ok(commit_model_run(output, run, Some(chunks), None)?)
 }

@@ -119,6 +119,7 @@ pub fn segment_folder(
         runs: paths.len() as u64,
         input_size: (mw, mh),
         model_s,
+        model_kind: None,
     };
     Ok(commit_model_run(output, run, None, None)?)
 }
