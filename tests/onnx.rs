@@ -10,58 +10,18 @@
 mod common;
 
 use atoll::align::umeyama;
-use atoll::geodesy::{Geodetic, LocalFrame};
-use atoll::io::ges::{matrix_to_euler_xyz_deg, write_tracking, TrackedFrame, Tracking};
 use atoll::io::masks::{list_masks, read_mask_file};
 use atoll::io::pilong::read_reconstruction_dir;
+use common::orbit::{
+    island_pixel, model, orbit, render_frames, write_orbit_tracking, FRAME_H, FRAME_W,
+};
 use common::{read_json, repo_root, Harness, Run};
 use nalgebra::{Matrix3, Matrix4, Vector3};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-/// Frame size of the rendered test frames (2:1, so a 56 px model keeps the aspect exactly).
-const FRAME_W: u32 = 224;
-const FRAME_H: u32 = 112;
-
-/// The truth of pi3_orbit.onnx.
-struct Orbit {
-    fov_vertical_deg: f64,
-    island_radius_m: f64,
-    origin: Geodetic,
-    poses: Vec<Matrix4<f64>>,
-}
-
-fn orbit() -> Orbit {
-    let v = read_json(&repo_root().join("tests/models/orbit.json"));
-    let poses = v["poses"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            let m: Vec<f64> = p
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap())
-                .collect();
-            Matrix4::from_row_slice(&m)
-        })
-        .collect();
-    Orbit {
-        fov_vertical_deg: v["fov_vertical_deg"].as_f64().unwrap(),
-        island_radius_m: v["island_radius_m"].as_f64().unwrap(),
-        origin: Geodetic {
-            latitude_deg: v["origin"]["latitude"].as_f64().unwrap(),
-            longitude_deg: v["origin"]["longitude"].as_f64().unwrap(),
-            height_m: v["origin"]["height_m"].as_f64().unwrap(),
-        },
-        poses,
-    }
-}
-
-fn model(name: &str) -> PathBuf {
-    repo_root().join("tests/models").join(name)
-}
+/// The island disc's centre (ENU metres): at the orbit's point of interest.
+const ISLAND_AT_POI: [f64; 2] = [0.0, 0.0];
 
 /// Whether ONNX Runtime can be found; prints why not (or panics under ATOLL_REQUIRE_TOOLS=1).
 fn runtime() -> bool {
@@ -84,64 +44,6 @@ fn runtime() -> bool {
         );
     }
     found
-}
-
-/// Whether the ground point under pixel (u, v) of camera `pose` lies on the island.
-fn island_pixel(o: &Orbit, pose: &Matrix4<f64>, u: u32, v: u32) -> bool {
-    let f = f64::from(FRAME_H) / (2.0 * (o.fov_vertical_deg.to_radians() / 2.0).tan());
-    let r: Matrix3<f64> = pose.fixed_view::<3, 3>(0, 0).into();
-    let c: Vector3<f64> = pose.fixed_view::<3, 1>(0, 3).into();
-    let d = r * Vector3::new(
-        (f64::from(u) + 0.5 - f64::from(FRAME_W) / 2.0) / f,
-        (f64::from(v) + 0.5 - f64::from(FRAME_H) / 2.0) / f,
-        1.0,
-    );
-    let p = c + (-c.z / d.z) * d;
-    p.x.hypot(p.y) < o.island_radius_m
-}
-
-/// Renders frames 0..n into `dir` (red = index, island green, sea blue).
-fn render_frames(o: &Orbit, dir: &Path, n: usize) {
-    std::fs::create_dir_all(dir).unwrap();
-    for (i, pose) in o.poses.iter().enumerate().take(n) {
-        let img = image::RgbImage::from_fn(FRAME_W, FRAME_H, |u, v| {
-            if island_pixel(o, pose, u, v) {
-                image::Rgb([i as u8, 200, 40])
-            } else {
-                image::Rgb([i as u8, 40, 200])
-            }
-        });
-        img.save(dir.join(format!("frame_{i:04}.png"))).unwrap();
-    }
-}
-
-/// The GES tracking export of frames 0..n.
-fn write_orbit_tracking(o: &Orbit, path: &Path, n: usize) {
-    let frame = LocalFrame::new(o.origin);
-    let enu_to_ecef = frame.ecef_to_enu_rotation().transpose();
-    let frames = o
-        .poses
-        .iter()
-        .take(n)
-        .map(|m| {
-            let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into();
-            let c: Vector3<f64> = m.fixed_view::<3, 1>(0, 3).into();
-            TrackedFrame {
-                coordinate: frame.enu_to_geodetic(&c),
-                rotation_deg: matrix_to_euler_xyz_deg(&(enu_to_ecef * r)),
-                fov_vertical_deg: o.fov_vertical_deg,
-            }
-        })
-        .collect();
-    let t = Tracking {
-        name: "onnx test orbit".into(),
-        width: FRAME_W,
-        height: FRAME_H,
-        frame_rate: 30.0,
-        frames,
-    };
-    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-    write_tracking(std::fs::File::create(path).unwrap(), &t).unwrap();
 }
 
 /// Runs the binary with extra environment variables.
@@ -179,7 +81,7 @@ fn chunk_merging_recovers_one_consistent_frame() {
     let o = orbit();
     let h = Harness::new();
     let n = 40;
-    render_frames(&o, &h.path("frames"), n);
+    render_frames(&o, &h.path("frames"), n, ISLAND_AT_POI);
     let out = h.path("rec");
     h.atoll([
         "reconstruct",
@@ -280,7 +182,7 @@ fn segment_writes_one_mask_per_frame_with_the_right_pixels() {
     }
     let o = orbit();
     let h = Harness::new();
-    render_frames(&o, &h.path("frames"), 5);
+    render_frames(&o, &h.path("frames"), 5, ISLAND_AT_POI);
     let out = h.path("masks");
     h.atoll([
         "segment",
@@ -304,7 +206,13 @@ fn segment_writes_one_mask_per_frame_with_the_right_pixels() {
         let mut island = 0;
         for v in 0..FRAME_H {
             for u in 0..FRAME_W {
-                let want = island_pixel(&o, &o.poses[i], u, v);
+                let want = island_pixel(
+                    &o,
+                    &o.poses[i],
+                    ISLAND_AT_POI,
+                    f64::from(u) + 0.5,
+                    f64::from(v) + 0.5,
+                );
                 assert_eq!(m.get(u, v), want, "frame {i} pixel ({u}, {v})");
                 island += usize::from(want);
             }
@@ -340,8 +248,8 @@ fn reconstruct_then_measure_gives_the_island_area() {
     let o = orbit();
     let h = Harness::new();
     let n = 40;
-    render_frames(&o, &h.path("footage/frames"), n);
-    write_orbit_tracking(&o, &h.path("footage/tracking.json"), n);
+    render_frames(&o, &h.path("footage/frames"), n, ISLAND_AT_POI);
+    write_orbit_tracking(&o, &h.path("footage/tracking.json"), n, "onnx test orbit");
     let frames = h.path("footage/frames");
     h.atoll([
         "segment",
@@ -417,8 +325,13 @@ fn run_makes_missing_reconstruction_and_masks_from_frames_and_models() {
     let h = Harness::new();
     let n = 24;
     let scene = h.path("scene");
-    render_frames(&o, &scene.join("footage/frames"), n);
-    write_orbit_tracking(&o, &scene.join("footage/tracking.json"), n);
+    render_frames(&o, &scene.join("footage/frames"), n, ISLAND_AT_POI);
+    write_orbit_tracking(
+        &o,
+        &scene.join("footage/tracking.json"),
+        n,
+        "onnx test orbit",
+    );
     std::fs::create_dir_all(scene.join("models")).unwrap();
     std::fs::copy(
         model("segment_green.onnx"),
@@ -466,7 +379,7 @@ fn run_makes_missing_reconstruction_and_masks_from_frames_and_models() {
 fn a_missing_or_wrong_runtime_is_one_clear_line() {
     let h = Harness::new();
     let o = orbit();
-    render_frames(&o, &h.path("frames"), 2);
+    render_frames(&o, &h.path("frames"), 2, ISLAND_AT_POI);
     let seg = model("segment_green.onnx");
     let args = [
         "segment",
@@ -514,7 +427,7 @@ fn a_missing_or_wrong_runtime_is_one_clear_line() {
 fn bad_models_and_frames_are_one_clear_line() {
     let h = Harness::new();
     let o = orbit();
-    render_frames(&o, &h.path("frames"), 3);
+    render_frames(&o, &h.path("frames"), 3, ISLAND_AT_POI);
     std::fs::create_dir_all(h.path("empty")).unwrap();
     let rec = |frames: &str, model_file: &Path| {
         h.atoll([
@@ -613,7 +526,7 @@ fn the_model_kind_is_told_from_the_outputs() {
     }
     // The wrong kind named: refused with one line listing the outputs and each kind's.
     let h = Harness::new();
-    render_frames(&orbit(), &h.path("frames"), 3);
+    render_frames(&orbit(), &h.path("frames"), 3, ISLAND_AT_POI);
     let r = h.atoll([
         "reconstruct",
         "--frames",
@@ -646,8 +559,13 @@ fn vggt_reconstruction_then_run_gives_the_island_area() {
     let n = 40;
     let scene = h.path("scene");
     let frames = scene.join("footage/frames");
-    render_frames(&o, &frames, n);
-    write_orbit_tracking(&o, &scene.join("footage/tracking.json"), n);
+    render_frames(&o, &frames, n, ISLAND_AT_POI);
+    write_orbit_tracking(
+        &o,
+        &scene.join("footage/tracking.json"),
+        n,
+        "onnx test orbit",
+    );
     std::fs::create_dir_all(scene.join("models")).unwrap();
     std::fs::copy(
         model("segment_green.onnx"),

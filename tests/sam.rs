@@ -10,16 +10,13 @@
 
 mod common;
 
-use atoll::geodesy::{Geodetic, LocalFrame};
-use atoll::io::ges::{matrix_to_euler_xyz_deg, write_tracking, TrackedFrame, Tracking};
 use atoll::io::masks::{list_masks, read_mask_file};
 use atoll::prompt::{encoder_image, Detected, Family};
+use common::orbit::{
+    island_pixel, model, orbit, render_frames, write_orbit_tracking, Orbit, FRAME_H, FRAME_W,
+};
 use common::{read_json, repo_root, Harness, Run};
-use nalgebra::{Matrix3, Matrix4, Vector3};
-use std::path::{Path, PathBuf};
-
-const FRAME_W: u32 = 224;
-const FRAME_H: u32 = 112;
+use std::path::Path;
 
 /// The SAM-family pairs: (encoder, decoder, family name).
 const PAIRS: [(&str, &str, &str); 4] = [
@@ -32,45 +29,6 @@ const PAIRS: [(&str, &str, &str); 4] = [
         "efficientsam",
     ),
 ];
-
-struct Orbit {
-    fov_vertical_deg: f64,
-    island_radius_m: f64,
-    origin: Geodetic,
-    poses: Vec<Matrix4<f64>>,
-}
-
-fn orbit() -> Orbit {
-    let v = read_json(&repo_root().join("tests/models/orbit.json"));
-    let poses = v["poses"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            let m: Vec<f64> = p
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap())
-                .collect();
-            Matrix4::from_row_slice(&m)
-        })
-        .collect();
-    Orbit {
-        fov_vertical_deg: v["fov_vertical_deg"].as_f64().unwrap(),
-        island_radius_m: v["island_radius_m"].as_f64().unwrap(),
-        origin: Geodetic {
-            latitude_deg: v["origin"]["latitude"].as_f64().unwrap(),
-            longitude_deg: v["origin"]["longitude"].as_f64().unwrap(),
-            height_m: v["origin"]["height_m"].as_f64().unwrap(),
-        },
-        poses,
-    }
-}
-
-fn model(name: &str) -> PathBuf {
-    repo_root().join("tests/models").join(name)
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -86,60 +44,10 @@ fn runtime() -> bool {
     .is_some()
 }
 
-/// Whether pixel (u, v) of camera `pose` sees the island disc centred at ENU `centre`.
-fn island_pixel(o: &Orbit, pose: &Matrix4<f64>, centre: [f64; 2], u: f64, v: f64) -> bool {
-    let f = f64::from(FRAME_H) / (2.0 * (o.fov_vertical_deg.to_radians() / 2.0).tan());
-    let r: Matrix3<f64> = pose.fixed_view::<3, 3>(0, 0).into();
-    let c: Vector3<f64> = pose.fixed_view::<3, 1>(0, 3).into();
-    let d = r * Vector3::new(
-        (u - f64::from(FRAME_W) / 2.0) / f,
-        (v - f64::from(FRAME_H) / 2.0) / f,
-        1.0,
-    );
-    let p = c + (-c.z / d.z) * d;
-    (p.x - centre[0]).hypot(p.y - centre[1]) < o.island_radius_m
-}
-
 /// Renders frames 0..n (island green, sea blue) and their GES tracking into `footage`.
 fn render_scene(o: &Orbit, footage: &Path, n: usize, centre: [f64; 2]) {
-    let dir = footage.join("frames");
-    std::fs::create_dir_all(&dir).unwrap();
-    for (i, pose) in o.poses.iter().enumerate().take(n) {
-        let img = image::RgbImage::from_fn(FRAME_W, FRAME_H, |u, v| {
-            let island = island_pixel(o, pose, centre, f64::from(u) + 0.5, f64::from(v) + 0.5);
-            image::Rgb(if island {
-                [i as u8, 200, 40]
-            } else {
-                [i as u8, 40, 200]
-            })
-        });
-        img.save(dir.join(format!("frame_{i:04}.png"))).unwrap();
-    }
-    let frame = LocalFrame::new(o.origin);
-    let enu_to_ecef = frame.ecef_to_enu_rotation().transpose();
-    let frames = o
-        .poses
-        .iter()
-        .take(n)
-        .map(|m| {
-            let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into();
-            let c: Vector3<f64> = m.fixed_view::<3, 1>(0, 3).into();
-            TrackedFrame {
-                coordinate: frame.enu_to_geodetic(&c),
-                rotation_deg: matrix_to_euler_xyz_deg(&(enu_to_ecef * r)),
-                fov_vertical_deg: o.fov_vertical_deg,
-            }
-        })
-        .collect();
-    let t = Tracking {
-        name: "sam test orbit".into(),
-        width: FRAME_W,
-        height: FRAME_H,
-        frame_rate: 30.0,
-        frames,
-    };
-    let file = std::fs::File::create(footage.join("tracking.json")).unwrap();
-    write_tracking(file, &t).unwrap();
+    render_frames(o, &footage.join("frames"), n, centre);
+    write_orbit_tracking(o, &footage.join("tracking.json"), n, "sam test orbit");
 }
 
 fn segment(h: &Harness, enc: &str, dec: &str, out: &str, extra: &[&str]) -> Run {

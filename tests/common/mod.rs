@@ -1,6 +1,8 @@
 //! A small harness that drives the real `atoll` binary, with a temporary folder per test.
 #![allow(dead_code)]
 
+pub mod orbit;
+
 use std::path::{Path, PathBuf};
 
 /// An ESRI `.prj` of NAD83 / New York Long Island in metres (EPSG:32118), with no EPSG code.
