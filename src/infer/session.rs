@@ -243,34 +243,11 @@ impl Model {
         data: Vec<f32>,
         wanted: &[&str],
     ) -> Result<Vec<OutputTensor>, InferError> {
-        let path = self.path.clone();
-        let run_err = |reason: String| InferError::Run {
-            path: path.clone(),
-            reason,
+        let one = NamedInput {
+            name: input.to_string(),
+            dims: dims.to_vec(),
+            values: InputValues::F32(data),
         };
-        let session = &mut self.session;
-        let result = guarded(|| -> Result<Vec<OutputTensor>, InferError> {
-            let tensor =
-                Tensor::from_array((dims.to_vec(), data)).map_err(|e| run_err(e.to_string()))?;
-            let outputs = session
-                .run(ort::inputs![input => tensor])
-                .map_err(|e| run_err(e.to_string()))?;
-            wanted
-                .iter()
-                .map(|name| {
-                    let value = outputs
-                        .get(*name)
-                        .ok_or_else(|| run_err(format!("no output named {name:?}")))?;
-                    let (shape, values) = value
-                        .try_extract_tensor::<f32>()
-                        .map_err(|e| run_err(format!("output {name:?}: {e}")))?;
-                    Ok(OutputTensor {
-                        dims: shape.iter().copied().collect(),
-                        data: values.to_vec(),
-                    })
-                })
-                .collect()
-        });
-        result.map_err(run_err)?
+        self.run_inputs(vec![one], wanted)
     }
 }
