@@ -173,6 +173,84 @@ fn an_island_away_from_the_point_of_interest_fails_the_prompt_check() {
     assert_eq!(p0["prompted"]["low_score_frames"], 0);
 }
 
+/// Renders frames 0..n with a second island (a "neighbour" disc of the same radius, the same
+/// green) at ENU `neighbour`, beside the island at the point of interest.
+fn render_with_neighbour(o: &Orbit, footage: &Path, n: usize, neighbour: [f64; 2]) {
+    let dir = footage.join("frames");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, pose) in o.poses.iter().enumerate().take(n) {
+        let img = image::RgbImage::from_fn(FRAME_W, FRAME_H, |u, v| {
+            let (fu, fv) = (f64::from(u) + 0.5, f64::from(v) + 0.5);
+            let land = island_pixel(o, pose, [0.0, 0.0], fu, fv)
+                || island_pixel(o, pose, neighbour, fu, fv);
+            image::Rgb(if land {
+                [i as u8, 200, 40]
+            } else {
+                [i as u8, 40, 200]
+            })
+        });
+        img.save(dir.join(format!("frame_{i:04}.png"))).unwrap();
+    }
+    write_orbit_tracking(o, &footage.join("tracking.json"), n, "sam neighbour orbit");
+}
+
+#[test]
+fn a_neighbour_island_in_the_frames_is_not_the_prompted_instance() {
+    if !runtime() {
+        return;
+    }
+    let o = orbit();
+    let h = Harness::new();
+    let n = 3;
+    // A second island of the same colour and size 260 m north, its coast 80 m from the
+    // island's: in view of every frame (65 px from the prompt, beyond the best disc's 56) and
+    // in the decoder's third candidate (every green pixel), which a segmenter asked for
+    // "island" without a point would return.
+    let neighbour = [0.0, 260.0];
+    render_with_neighbour(&o, &h.path("footage"), n, neighbour);
+    for (enc, dec, family) in PAIRS {
+        let out = format!("masks_{}", enc.trim_end_matches(".onnx"));
+        segment(&h, enc, dec, &out, &["--prompt-border-negatives"]).success();
+        let p = read_json(&h.path(&out).join("inference.json"))["prompted"].clone();
+        assert_eq!(p["family"], family);
+        assert_eq!(p["low_score_frames"], 0, "{enc}: {p}");
+        for (i, path) in list_masks(&h.path(&out)).unwrap().iter().enumerate() {
+            let rec = &p["frames"][i];
+            let [x, y] = [0, 1].map(|k| rec["prompt_px"][k].as_f64().unwrap());
+            assert!(island_pixel(&o, &o.poses[i], [0.0, 0.0], x, y), "{rec}");
+            assert!(!island_pixel(&o, &o.poses[i], neighbour, x, y), "{rec}");
+            assert_eq!(rec["candidate"], 1, "{enc} frame {i}: {rec}");
+            let m = read_mask_file(path).unwrap();
+            let (mut island, mut island_kept, mut other, mut other_kept) = (0, 0, 0, 0);
+            for v in 0..FRAME_H {
+                for u in 0..FRAME_W {
+                    let (fu, fv) = (f64::from(u) + 0.5, f64::from(v) + 0.5);
+                    let on = m.get(u, v);
+                    if island_pixel(&o, &o.poses[i], [0.0, 0.0], fu, fv) {
+                        island += 1;
+                        island_kept += usize::from(on);
+                    } else if island_pixel(&o, &o.poses[i], neighbour, fu, fv) {
+                        other += 1;
+                        other_kept += usize::from(on);
+                    }
+                }
+            }
+            assert!(
+                other > 200,
+                "frame {i}: the neighbour is in view ({other} px)"
+            );
+            assert_eq!(
+                other_kept, 0,
+                "{enc} frame {i}: neighbour pixels in the mask"
+            );
+            assert!(
+                island_kept as f64 > 0.85 * island as f64,
+                "{enc} frame {i}: {island_kept} of {island} island pixels"
+            );
+        }
+    }
+}
+
 #[test]
 fn a_pair_fitting_no_family_is_refused_in_one_line() {
     if !runtime() {
@@ -255,7 +333,8 @@ fn prompted_masks_then_run_give_the_island_area() {
     let h = Harness::new();
     let n = 24;
     let scene = h.path("scene");
-    render_scene(&o, &scene.join("footage"), n, [0.0, 0.0]);
+    // With the neighbour of the test above in the frames: the area is the prompted island's.
+    render_with_neighbour(&o, &scene.join("footage"), n, [0.0, 260.0]);
     let out = h.path("out");
     h.atoll([
         "run",
