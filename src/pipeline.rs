@@ -19,6 +19,7 @@ pub mod prompted;
 pub mod reconstruct;
 pub(crate) mod scene;
 pub mod segment;
+pub mod staged;
 pub mod synth;
 
 pub use loaded::LoadedScene;

@@ -376,6 +376,60 @@ fn run_makes_missing_reconstruction_and_masks_from_frames_and_models() {
 }
 
 #[test]
+fn atlas_makes_a_scenes_missing_inputs_from_its_frames_and_models() {
+    if !runtime() {
+        return;
+    }
+    let o = orbit();
+    let h = Harness::new();
+    let n = 24;
+    let scene = h.path("scenes/orbit");
+    render_frames(&o, &scene.join("footage/frames"), n, ISLAND_AT_POI);
+    write_orbit_tracking(
+        &o,
+        &scene.join("footage/tracking.json"),
+        n,
+        "onnx test orbit",
+    );
+    std::fs::create_dir_all(scene.join("models")).unwrap();
+    for (from, to) in [
+        ("segment_green.onnx", "segment.onnx"),
+        ("pi3_orbit.onnx", "reconstruct.onnx"),
+    ] {
+        std::fs::copy(model(from), scene.join("models").join(to)).unwrap();
+    }
+    let before = common::files_below(&scene);
+    std::fs::write(
+        h.path("atlas.toml"),
+        "[[island]]\nname = \"Orbit\"\nscene = \"scenes/orbit\"\n",
+    )
+    .unwrap();
+    h.atoll([
+        "-q",
+        "atlas",
+        s(&h.path("atlas.toml")),
+        "--out",
+        s(&h.path("atlas")),
+    ])
+    .success();
+    assert_eq!(
+        common::files_below(&scene),
+        before,
+        "the scene is left alone"
+    );
+    let island = h.path("atlas/islands/orbit");
+    assert!(island.join("reconstruction/camera_poses.txt").is_file());
+    assert_eq!(list_masks(&island.join("masks")).unwrap().len(), n);
+    let report = read_json(&island.join("report.json"));
+    assert_eq!(report["inference"]["reconstruct"]["frames"], n);
+    assert_eq!(report["inference"]["segment"]["frames"], n);
+    let truth = std::f64::consts::PI * o.island_radius_m.powi(2);
+    let area = report["area_m2"].as_f64().unwrap();
+    println!("atlas with models: {area:.0} m² vs {truth:.0} m²");
+    assert!((area / truth - 1.0).abs() < 0.05, "{area} vs {truth}");
+}
+
+#[test]
 fn a_missing_or_wrong_runtime_is_one_clear_line() {
     let h = Harness::new();
     let o = orbit();

@@ -9,15 +9,13 @@
 //! the orbit's point of interest (from the scene's tracking).
 
 use super::measure::{measure_to, MeasureOptions};
-use super::reconstruct::{reconstruct_to, DeviceArg, ModelKindArg, ReconstructOptions};
-use super::segment::{segment_prompted_to, segment_to, PromptOptions, SegmentOptions};
+use super::reconstruct::{DeviceArg, ModelKindArg, ReconstructOptions};
+use super::segment::{session_config, PromptOptions, SegmentOptions};
 use super::ui::Ui;
-use anyhow::{bail, Context, Result};
-use atoll::pipeline::prompted::PromptedModels;
-use atoll::pipeline::{
-    find_tracking, input_source, InputSource, SceneError, SceneInput, ScenePaths,
-};
-use std::path::{Path, PathBuf};
+use anyhow::{Context, Result};
+use atoll::pipeline::staged::{stage_inputs, InputModels, Segmenter, StageError, StageStep};
+use atoll::pipeline::{SceneError, SceneInput};
+use std::path::PathBuf;
 
 /// Arguments of `atoll run`.
 #[derive(Debug, clap::Args)]
@@ -75,100 +73,70 @@ pub fn run(args: RunArgs, ui: &Ui) -> Result<()> {
     if !args.scene.is_dir() {
         return Err(SceneError::NotAScene(args.scene.clone()).into());
     }
-    let footage = args.scene.join("footage");
     let inputs = ["footage", "reconstruction", "masks"].map(|d| args.scene.join(d));
     config.replace = super::check_out(
         &args.out,
         args.force,
         &inputs.each_ref().map(PathBuf::as_path),
     )?;
-    let tracking = find_tracking(&footage)?;
     let name = args
         .scene
         .file_name()
         .map(|n| n.to_string_lossy().into_owned());
-    let reconstruction = stage_input(
-        &args,
-        SceneInput::Reconstruction,
-        args.reconstruct_model.as_deref(),
-        |frames, model, out| {
-            let options = ReconstructOptions {
-                width: args.model_width,
-                sample_ratio: args.sample_ratio,
-                device: args.device,
-                model_kind: args.model_kind,
-                ..ReconstructOptions::default()
-            };
-            reconstruct_to(frames, model, out, &options, ui).map(|_| ())
-        },
-    )?;
-    let masks = stage_input(
-        &args,
-        SceneInput::Masks,
-        args.segment_encoder
-            .as_deref()
-            .or(args.segment_model.as_deref()),
-        |frames, model, out| {
-            let options = SegmentOptions {
-                device: args.device,
-                ..SegmentOptions::default()
-            };
-            match &args.segment_decoder {
-                Some(decoder) => {
-                    let models = PromptedModels {
-                        encoder: model,
-                        decoder,
-                        tracking: &tracking,
-                    };
-                    segment_prompted_to(frames, &models, out, &options, &args.prompt, ui)
-                        .map(|_| ())
-                }
-                None => segment_to(frames, model, out, &options, ui).map(|_| ()),
+    let models = input_models(&args)?;
+    let inputs = ui
+        .with_labelled_progress(|progress| {
+            let step = |s: StageStep, done, total| progress(s.label(), done, total);
+            stage_inputs(&args.scene, &args.out, &models, &step)
+        })
+        .map_err(|e| match e {
+            StageError::Scene(e @ SceneError::NoModel { input, .. }) => {
+                let flag = match input {
+                    SceneInput::Masks => "segment",
+                    SceneInput::Reconstruction => "reconstruct",
+                };
+                anyhow::anyhow!(
+                    "{e}; give --{flag}-model MODEL.onnx or add {}/",
+                    input.folder()
+                )
             }
-        },
-    )?;
-    let inputs = ScenePaths {
-        tracking,
-        reconstruction,
-        masks,
-    };
+            e => e.into(),
+        })?;
     measure_to(&inputs, &args.out, name.as_deref(), &config, ui)
         .map(|_| ())
         .with_context(|| format!("running scene {}", args.scene.display()))
 }
 
-/// The scene's input when it is there, else the same made by `make` from the scene's frames
-/// and model into `OUT/NAME`.
-fn stage_input(
-    args: &RunArgs,
-    input: SceneInput,
-    model: Option<&Path>,
-    make: impl FnOnce(&Path, &Path, &Path) -> Result<()>,
-) -> Result<PathBuf> {
-    match input_source(&args.scene, input, model, &args.out) {
-        Ok(InputSource::InScene(dir)) => Ok(dir),
-        Ok(InputSource::Make { frames, model, out }) => {
-            let what = input.folder();
-            log::info!(
-                "{} has no {what}/: making it from {} with {}",
-                args.scene.display(),
-                frames.display(),
-                model.display()
-            );
-            make(&frames, &model, &out)
-                .with_context(|| format!("making {what} for scene {}", args.scene.display()))?;
-            Ok(out)
-        }
-        Err(e @ SceneError::NoModel { .. }) => {
-            let flag = match input {
-                SceneInput::Masks => "segment",
-                SceneInput::Reconstruction => "reconstruct",
-            };
-            bail!(
-                "{e}; give --{flag}-model MODEL.onnx or add {}/",
-                input.folder()
-            )
-        }
-        Err(e) => Err(e.into()),
-    }
+/// How the run makes a missing reconstruction or missing masks, from the flags.
+fn input_models(args: &RunArgs) -> Result<InputModels> {
+    let reconstruct = ReconstructOptions {
+        width: args.model_width,
+        sample_ratio: args.sample_ratio,
+        device: args.device,
+        model_kind: args.model_kind,
+        ..ReconstructOptions::default()
+    };
+    let segment = SegmentOptions {
+        device: args.device,
+        ..SegmentOptions::default()
+    };
+    let session = session_config(&segment)?;
+    let segmenter = match (&args.segment_encoder, &args.segment_decoder) {
+        (Some(encoder), Some(decoder)) => Segmenter::Prompted {
+            encoder: encoder.clone(),
+            decoder: decoder.clone(),
+            config: args.prompt.config(segment.threshold)?,
+            session,
+        },
+        _ => Segmenter::Single {
+            model: args.segment_model.clone(),
+            config: segment.config()?,
+            session,
+        },
+    };
+    Ok(InputModels {
+        reconstruct: args.reconstruct_model.clone(),
+        reconstruct_config: reconstruct.run_config()?,
+        segmenter,
+    })
 }

@@ -64,7 +64,7 @@ impl Default for PromptOptions {
 }
 
 impl PromptOptions {
-    fn config(&self, threshold_logit: f32) -> Result<PromptConfig, UsageError> {
+    pub(super) fn config(&self, threshold_logit: f32) -> Result<PromptConfig, UsageError> {
         let cfg = PromptConfig {
             min_score: self.prompt_min_score,
             border_negatives: self.prompt_border_negatives,
@@ -140,7 +140,7 @@ impl std::str::FromStr for Rgb {
 }
 
 impl SegmentOptions {
-    fn config(&self) -> Result<SegmentConfig, UsageError> {
+    pub(super) fn config(&self) -> Result<SegmentConfig, UsageError> {
         let cfg = SegmentConfig {
             input_size: self.input_size.map(|(w, h)| (w as usize, h as usize)),
             mean: self.mean.0,
@@ -188,7 +188,7 @@ pub fn run(args: SegmentArgs, ui: &Ui) -> Result<()> {
     Ok(())
 }
 
-fn session_config(options: &SegmentOptions) -> Result<SessionConfig> {
+pub(super) fn session_config(options: &SegmentOptions) -> Result<SessionConfig> {
     let session = SessionConfig {
         device: options.device.device(),
         threads: options.threads,

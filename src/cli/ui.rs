@@ -45,4 +45,20 @@ impl Ui {
         bar.finish_and_clear();
         out
     }
+
+    /// Like [`Ui::with_progress`] for work of several steps: `work` moves one bar through
+    /// `(label, done, total)`, the label titling it.
+    pub fn with_labelled_progress<T>(&self, work: impl FnOnce(&dyn Fn(&str, u64, u64)) -> T) -> T {
+        let bar = self.progress(0, "");
+        let progress = |label: &str, done: u64, total: u64| {
+            if bar.message() != label {
+                bar.set_message(label.to_string());
+            }
+            bar.set_length(total);
+            bar.set_position(done);
+        };
+        let out = work(&progress);
+        bar.finish_and_clear();
+        out
+    }
 }

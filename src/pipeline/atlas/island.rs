@@ -6,9 +6,8 @@ use crate::atlas::{fnv1a64, Entry, IslandRow, Source, Status};
 use crate::gazetteer::{Gazetteer, LocateError};
 use crate::io::esp::{write_esp, EspError, EspProject};
 use crate::io::output::{write_file_atomic, OutputError, StagedFolder};
-use crate::pipeline::{
-    error_chain, find_tracking, measure_scene, RunError, SceneError, ScenePaths, Silent,
-};
+use crate::pipeline::staged::{stage_inputs, InputModels, StageError};
+use crate::pipeline::{error_chain, find_tracking, measure_scene, RunError, SceneError, Silent};
 use crate::plan::{plan_orbit, PlanConfig, PlanError, Site};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -78,6 +77,8 @@ enum IslandError {
 enum MeasureFailure {
     #[error(transparent)]
     Run(#[from] RunError),
+    #[error(transparent)]
+    Stage(#[from] StageError),
     #[error("atoll panicked on this scene (a bug: please report it)")]
     Panicked,
 }
@@ -157,27 +158,27 @@ fn measure_island(
     if !scene.is_dir() {
         return Err(SceneError::NotAScene(scene.to_path_buf()).into());
     }
-    let tracking = find_tracking(&scene.join("footage"))?;
+    find_tracking(&scene.join("footage"))?;
     let staged = StagedFolder::create(final_dir)?;
     let work = staged.path();
     let start = Instant::now();
-    let inputs = ScenePaths {
-        tracking,
-        reconstruction: scene.join("reconstruction"),
-        masks: scene.join("masks"),
-    };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        // A scene with frames and SCENE/models/ but no reconstruction or masks gets them made
+        // into the island's folder first, as `atoll run` does.
+        let inputs = stage_inputs(scene, work, &InputModels::default(), &|_, _, _| {})
+            .map_err(|e| Box::new(MeasureFailure::from(e)))?;
         measure_scene(&inputs, work, Some(&entry.name), &job.config.run, &Silent)
+            .map_err(|e| Box::new(MeasureFailure::from(e)))
     }));
     let measured = match outcome {
-        Ok(r) => r.map_err(MeasureFailure::from),
-        Err(_) => Err(MeasureFailure::Panicked),
+        Ok(r) => r,
+        Err(_) => Err(Box::new(MeasureFailure::Panicked)),
     };
     if let Err(source) = measured {
         // Dropping `staged` removes the partial folder.
         return Err(IslandError::Measure {
             scene: scene.to_path_buf(),
-            source: Box::new(source),
+            source,
         });
     }
     let report = read_json(&work.join("report.json"))?;
