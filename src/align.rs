@@ -26,6 +26,7 @@ mod tests;
 
 pub use sim3::Sim3;
 
+use crate::setting::{check, non_negative, ConfigError, Setting};
 use nalgebra::{Matrix3, Vector3};
 use std::fmt;
 
@@ -123,12 +124,9 @@ pub enum AlignError {
         /// What went wrong.
         reason: String,
     },
-    /// A configuration value is out of range.
-    #[error("invalid alignment configuration: {reason}")]
-    InvalidConfig {
-        /// Which value and why.
-        reason: String,
-    },
+    /// A setting is out of range.
+    #[error("invalid alignment configuration: {0}")]
+    Config(#[from] ConfigError),
 }
 
 /// Tuning of [`align`].
@@ -171,6 +169,27 @@ impl Default for AlignConfig {
             max_dropped_fraction: 0.2,
             max_iterations: 10,
         }
+    }
+}
+
+impl AlignConfig {
+    /// Checks the settings' ranges (the first one outside names itself).
+    ///
+    /// ```
+    /// use atoll::align::AlignConfig;
+    /// use atoll::setting::Setting;
+    /// let cfg = AlignConfig { max_dropped_fraction: 2.0, ..AlignConfig::default() };
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::MaxDroppedFraction);
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        non_negative(Setting::OutlierMads, self.outlier_mads)?;
+        non_negative(Setting::MinOutlierResidual, self.min_outlier_residual_m)?;
+        check(
+            Setting::MaxDroppedFraction,
+            (0.0..=1.0).contains(&self.max_dropped_fraction),
+            "in [0, 1]",
+            self.max_dropped_fraction,
+        )
     }
 }
 
@@ -353,29 +372,6 @@ pub fn umeyama(src: &[Vector3<f64>], dst: &[Vector3<f64>]) -> Result<Sim3, Align
     fit(src, dst).map(|(s, _, _)| s)
 }
 
-fn validate(config: &AlignConfig) -> Result<(), AlignError> {
-    let bad = |reason: String| Err(AlignError::InvalidConfig { reason });
-    if !(config.outlier_mads.is_finite() && config.outlier_mads >= 0.0) {
-        return bad(format!(
-            "outlier_mads must be finite and ≥ 0, got {}",
-            config.outlier_mads
-        ));
-    }
-    if !(config.min_outlier_residual_m.is_finite() && config.min_outlier_residual_m >= 0.0) {
-        return bad(format!(
-            "min_outlier_residual_m must be finite and ≥ 0, got {}",
-            config.min_outlier_residual_m
-        ));
-    }
-    if !(0.0..=1.0).contains(&config.max_dropped_fraction) {
-        return bad(format!(
-            "max_dropped_fraction must be in [0, 1], got {}",
-            config.max_dropped_fraction
-        ));
-    }
-    Ok(())
-}
-
 /// Median of a non-empty list (NaN-free by construction).
 fn median(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
@@ -445,7 +441,7 @@ pub fn align(
     dst: &[Vector3<f64>],
     config: &AlignConfig,
 ) -> Result<Alignment, AlignError> {
-    validate(config)?;
+    config.validate()?;
     let n = src.len();
     let (mut sim, mut sx, mut sy) = fit(src, dst)?;
     let mut keep = vec![true; n];

@@ -47,6 +47,20 @@ pub fn bad_setting(err: atoll::setting::ConfigError) -> UsageError {
         Setting::TraceRefinement => "trace-refinement",
         Setting::ModelWidth => "width",
         Setting::Threads => "threads",
+        Setting::SegmentInputSize => "input-size",
+        Setting::Normalisation => "mean/--std",
+        Setting::Threshold => "threshold",
+        Setting::PromptMinScore => "prompt-min-score",
+        Setting::ChunkFrames => "chunk",
+        Setting::OverlapFrames => "overlap",
+        Setting::HuberThreshold => "huber-threshold",
+        Setting::ConfFilter => "conf-filter",
+        Setting::SampleRatio => "sample-ratio",
+        // Settings no flag sets keep the library's wording.
+        Setting::ZBufferPointsPerCell
+        | Setting::MinOutlierResidual
+        | Setting::MaxDroppedFraction
+        | Setting::Convergence => return UsageError(err.to_string()),
     };
     UsageError(format!(
         "--{flag} must be {}, got {}",

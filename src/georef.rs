@@ -41,6 +41,7 @@ use crate::consistency::frames::{
 use crate::crs::Crs;
 use crate::geodesy::{enu_polygon_to_lonlat, LocalFrame};
 use crate::measure::Measurement;
+use crate::setting::{check, positive, ConfigError, Setting};
 use crate::shore::{
     refine_shore, shore_interval, ShoreConfig, ShoreError, ShoreInterval, ShoreReport, ShoreViews,
 };
@@ -107,6 +108,30 @@ impl Default for GeorefConfig {
             parts: PartsConfig::default(),
             frames: FrameAgreementConfig::default(),
         }
+    }
+}
+
+impl GeorefConfig {
+    /// Checks the tunable settings' ranges (the first one outside names itself).
+    ///
+    /// ```
+    /// use atoll::georef::GeorefConfig;
+    /// let cfg = GeorefConfig { trace_refinement: 9, ..GeorefConfig::default() };
+    /// assert_eq!(
+    ///     cfg.validate().unwrap_err().to_string(),
+    ///     "trace_refinement must be between 1 and 8, got 9"
+    /// );
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive(Setting::RasterCell, self.raster_cell_size_m)?;
+        positive(Setting::MinIslandArea, Some(self.coastline.min_area_m2))?;
+        positive(Setting::Ruler, self.coastline.headline_ruler_m)?;
+        check(
+            Setting::TraceRefinement,
+            (1..=8).contains(&self.trace_refinement),
+            "between 1 and 8",
+            self.trace_refinement,
+        )
     }
 }
 

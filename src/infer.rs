@@ -9,6 +9,7 @@
 //! (`python3 -m pip install onnxruntime==1.22.1`); it is checked before `ort` loads it, so a
 //! missing or wrong library is an [`InferError`], never a panic.
 
+use crate::setting::{check, ConfigError, Setting};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -175,6 +176,22 @@ pub struct SessionConfig {
     pub device: Device,
     /// Intra-op threads (None: ONNX Runtime's default, one per core).
     pub threads: Option<usize>,
+}
+
+impl SessionConfig {
+    /// Checks the thread count (at least 1 when given).
+    ///
+    /// ```
+    /// use atoll::infer::{Device, SessionConfig};
+    /// let cfg = SessionConfig { device: Device::Cpu, threads: Some(0) };
+    /// assert_eq!(cfg.validate().unwrap_err().to_string(), "session.threads must be at least 1, got 0");
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        match self.threads {
+            Some(n) => check(Setting::Threads, n >= 1, "at least 1", n),
+            None => Ok(()),
+        }
+    }
 }
 
 static RUNTIME: OnceLock<Result<RuntimeInfo, InferError>> = OnceLock::new();

@@ -28,6 +28,7 @@ use crate::drift::{
 use crate::geodesy::{Geodetic, LocalFrame};
 use crate::interval::{combine, scale_jackknife, AreaInterval, IntervalConfig, IntervalParts};
 use crate::mask::Mask;
+use crate::setting::{check, ConfigError, Setting};
 use crate::stage::Stage;
 use crate::vote::{
     vote_frames_in_place, FrameStats, FramesError, FramesVote, FramesVoteConfig, VoteConfig,
@@ -105,6 +106,28 @@ impl Default for MeasureConfig {
 }
 
 impl MeasureConfig {
+    /// Checks the tunable settings' ranges: the vote's, the alignment's and the area's (the
+    /// first one outside names itself).
+    ///
+    /// ```
+    /// use atoll::measure::MeasureConfig;
+    /// use atoll::setting::Setting;
+    /// let mut cfg = MeasureConfig::default();
+    /// cfg.area.target_points_per_cell = 0.5;
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::PointsPerCell);
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.vote.validate()?;
+        self.align.validate()?;
+        let n = self.area.target_points_per_cell;
+        check(
+            Setting::PointsPerCell,
+            n.is_finite() && n >= 1.0,
+            "at least 1",
+            n,
+        )
+    }
+
     /// The paper's voting settings, sharing this configuration's depth cut-off and tolerance.
     pub fn paper_vote(&self) -> VoteConfig {
         VoteConfig {

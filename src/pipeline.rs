@@ -110,6 +110,24 @@ pub struct RunConfig {
     pub mask_instances: bool,
 }
 
+impl RunConfig {
+    /// Checks the measurement's and the georeferencing's settings (the first one outside
+    /// names itself); [`measure_scene`] refuses a configuration that fails it.
+    ///
+    /// ```
+    /// use atoll::pipeline::RunConfig;
+    /// use atoll::setting::Setting;
+    /// let mut cfg = RunConfig::default();
+    /// assert!(cfg.validate().is_ok());
+    /// cfg.measure.vote.depth_tolerance_m = f64::NAN;
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::DepthTolerance);
+    /// ```
+    pub fn validate(&self) -> Result<(), crate::setting::ConfigError> {
+        self.measure.validate()?;
+        self.georef.as_ref().map_or(Ok(()), GeorefConfig::validate)
+    }
+}
+
 /// What a run tells its caller while it works. Every method has an empty default.
 pub trait RunObserver: Sync {
     /// A stage begins.
@@ -128,6 +146,9 @@ impl RunObserver for Silent {}
 /// says the rest.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
+    /// A setting is out of range.
+    #[error(transparent)]
+    Config(#[from] crate::setting::ConfigError),
     /// An input could not be read (the error names the file).
     #[error(transparent)]
     Input(#[from] InputError),
@@ -220,6 +241,7 @@ pub fn measure_scene(
     config: &RunConfig,
     observer: &dyn RunObserver,
 ) -> Result<Report, RunError> {
+    config.validate()?;
     observer.stage(Stage::Read);
     let start = Instant::now();
     let mut output =

@@ -14,6 +14,7 @@ pub use family::{detect_family, Detected, Family, Signature, SAM_SIDE};
 pub use geometry::{encoder_image, grid_to_mask, GridCover, ImageSpec, Letterbox, IMAGENET};
 
 use crate::camera::{orbit_centre, Camera};
+use crate::setting::{check, ConfigError, Setting};
 use nalgebra::Vector3;
 
 /// Why prompting is impossible or a setting unusable.
@@ -21,7 +22,7 @@ use nalgebra::Vector3;
 pub enum PromptError {
     /// A setting is out of range.
     #[error("invalid prompt setting: {0}")]
-    InvalidConfig(String),
+    Config(#[from] ConfigError),
     /// No tracked camera looks down at sea level.
     #[error(
         "no tracked camera's optical axis meets sea level, so the orbit has no point of \
@@ -72,19 +73,26 @@ impl Default for PromptConfig {
 
 impl PromptConfig {
     /// Checks every value; the error names the setting.
-    pub fn validate(&self) -> Result<(), PromptError> {
-        if !(0.0..=1.0).contains(&self.min_score) {
-            return Err(PromptError::InvalidConfig(format!(
-                "minimum score {} must be between 0 and 1",
-                self.min_score
-            )));
-        }
-        if !self.threshold_logit.is_finite() {
-            return Err(PromptError::InvalidConfig(
-                "threshold must be a finite logit".to_string(),
-            ));
-        }
-        Ok(())
+    ///
+    /// ```
+    /// use atoll::prompt::PromptConfig;
+    /// use atoll::setting::Setting;
+    /// let cfg = PromptConfig { min_score: 1.5, ..PromptConfig::default() };
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::PromptMinScore);
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(
+            Setting::PromptMinScore,
+            (0.0..=1.0).contains(&self.min_score),
+            "between 0 and 1",
+            self.min_score,
+        )?;
+        check(
+            Setting::Threshold,
+            self.threshold_logit.is_finite(),
+            "a finite logit",
+            self.threshold_logit,
+        )
     }
 }
 
@@ -177,7 +185,7 @@ pub fn frame_prompts(
                 negatives,
             })
         })
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_, PromptError>>()?;
     Ok((poi, prompts))
 }
 

@@ -8,6 +8,7 @@
 
 use crate::align::Sim3;
 use crate::camera::Pose;
+use crate::setting::{check, non_negative, positive, ConfigError, Setting};
 use nalgebra::Vector3;
 use std::ops::Range;
 
@@ -27,9 +28,9 @@ pub use vggt::{
 /// Why chunks could not be planned or merged.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MergeError {
-    /// A configuration value is out of range.
+    /// A setting is out of range.
     #[error("invalid reconstruction setting: {0}")]
-    InvalidConfig(String),
+    Config(#[from] ConfigError),
     /// Too few usable correspondences between two chunks.
     #[error(
         "only {found} overlapping points with positive confidence between two chunks (at least \
@@ -100,34 +101,28 @@ impl Default for MergeConfig {
 
 impl MergeConfig {
     /// Checks every value; the error names the setting.
-    pub fn validate(&self) -> Result<(), MergeError> {
-        let bad = |s: String| Err(MergeError::InvalidConfig(s));
-        if self.chunk_frames < 2 {
-            return bad(format!(
-                "chunk must be at least 2 frames, got {}",
-                self.chunk_frames
-            ));
-        }
-        if self.overlap_frames == 0 || self.overlap_frames >= self.chunk_frames {
-            return bad(format!(
-                "overlap must be between 1 and chunk − 1 = {} frames, got {}",
-                self.chunk_frames - 1,
-                self.overlap_frames
-            ));
-        }
-        if !(self.huber_threshold_frac > 0.0 && self.huber_threshold_frac.is_finite()) {
-            return bad(format!(
-                "Huber threshold must be a positive fraction, got {}",
-                self.huber_threshold_frac
-            ));
-        }
-        if !(self.convergence_frac >= 0.0 && self.convergence_frac.is_finite()) {
-            return bad(format!(
-                "convergence fraction must be ≥ 0, got {}",
-                self.convergence_frac
-            ));
-        }
-        Ok(())
+    ///
+    /// ```
+    /// use atoll::reconstruct::MergeConfig;
+    /// use atoll::setting::Setting;
+    /// let cfg = MergeConfig { overlap_frames: 60, ..MergeConfig::default() };
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::OverlapFrames);
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(
+            Setting::ChunkFrames,
+            self.chunk_frames >= 2,
+            "at least 2 frames",
+            self.chunk_frames,
+        )?;
+        check(
+            Setting::OverlapFrames,
+            self.overlap_frames >= 1 && self.overlap_frames < self.chunk_frames,
+            "between 1 frame and the chunk's frames less one",
+            self.overlap_frames,
+        )?;
+        positive(Setting::HuberThreshold, Some(self.huber_threshold_frac))?;
+        non_negative(Setting::Convergence, self.convergence_frac)
     }
 }
 

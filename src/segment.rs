@@ -2,13 +2,14 @@
 //! frame's size. Pure computation; running the model is [`crate::infer::Segmenter`]'s job.
 
 use crate::mask::Mask;
+use crate::setting::{check, ConfigError, Setting};
 
 /// Why a segmentation setting or logit map is unusable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SegmentError {
     /// A setting is out of range.
     #[error("invalid segmentation setting: {0}")]
-    InvalidConfig(String),
+    Config(#[from] ConfigError),
     /// The logits disagree with their size.
     #[error("{found} logits for a {width}×{height} map")]
     BadLogits {
@@ -54,28 +55,35 @@ impl Default for SegmentConfig {
 
 impl SegmentConfig {
     /// Checks every value; the error names the setting.
-    pub fn validate(&self) -> Result<(), SegmentError> {
+    ///
+    /// ```
+    /// use atoll::segment::SegmentConfig;
+    /// use atoll::setting::Setting;
+    /// let cfg = SegmentConfig { std: [0.0; 3], ..SegmentConfig::default() };
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::Normalisation);
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if let Some((w, h)) = self.input_size {
-            if w == 0 || h == 0 || w > 16_384 || h > 16_384 {
-                return Err(SegmentError::InvalidConfig(format!(
-                    "input size {w}x{h} must be between 1x1 and 16384x16384 pixels"
-                )));
-            }
+            check(
+                Setting::SegmentInputSize,
+                (1..=16_384).contains(&w) && (1..=16_384).contains(&h),
+                "between 1x1 and 16384x16384 pixels",
+                format!("{w}x{h}"),
+            )?;
         }
-        if !self.std.iter().all(|s| s.is_finite() && *s > 0.0)
-            || !self.mean.iter().all(|m| m.is_finite())
-        {
-            return Err(SegmentError::InvalidConfig(format!(
-                "mean {:?} must be finite and std {:?} positive",
-                self.mean, self.std
-            )));
-        }
-        if !self.threshold_logit.is_finite() {
-            return Err(SegmentError::InvalidConfig(
-                "threshold must be a finite logit".to_string(),
-            ));
-        }
-        Ok(())
+        check(
+            Setting::Normalisation,
+            self.std.iter().all(|s| s.is_finite() && *s > 0.0)
+                && self.mean.iter().all(|m| m.is_finite()),
+            "a finite mean and a positive std per channel",
+            format!("mean {:?}, std {:?}", self.mean, self.std),
+        )?;
+        check(
+            Setting::Threshold,
+            self.threshold_logit.is_finite(),
+            "a finite logit",
+            self.threshold_logit,
+        )
     }
 
     /// Normalises a 3×H×W image with values in [0, 1] in place: `(x − mean) / std` per channel.

@@ -1,15 +1,23 @@
 //! Checking a configuration before a run: each setting has an allowed range, and a value outside
 //! it is a [`ConfigError`] naming the [`Setting`] (not a command-line flag: a front end maps the
 //! setting to its own option once, as it does a [`Remedy`](crate::remedy::Remedy)).
+//!
+//! Each configuration checks itself beside its type (`MeasureConfig::validate` in `measure`,
+//! `VoteConfig::validate` in `vote`, …) with the helpers here, so that every range is written
+//! once and every refusal reads the same.
 
+#[cfg(test)]
 use crate::georef::GeorefConfig;
-use crate::infer::SessionConfig;
+#[cfg(test)]
 use crate::measure::MeasureConfig;
+#[cfg(test)]
 use crate::pipeline::reconstruct::ReconstructRunConfig;
+#[cfg(test)]
 use crate::vote::{VoteRule, ZBufferCell};
 
-/// A tunable setting of [`MeasureConfig`], [`GeorefConfig`], [`ReconstructRunConfig`] or
-/// [`SessionConfig`] that has an allowed range.
+/// A tunable setting with an allowed range, of any configuration: measuring (vote, alignment,
+/// area), georeferencing, reconstruction (model, chunks, cloud), segmentation, prompts and the
+/// model session.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Setting {
     /// `vote.depth_tolerance_m`: z-buffer depth tolerance, metres.
@@ -38,6 +46,32 @@ pub enum Setting {
     ModelWidth,
     /// `SessionConfig::threads`: ONNX Runtime intra-op threads.
     Threads,
+    /// `vote.zbuffer` `Auto { points_per_cell }`: points a z-buffer cell is sized to hold.
+    ZBufferPointsPerCell,
+    /// `align.min_outlier_residual_m`: residuals at or below it are never outliers, metres.
+    MinOutlierResidual,
+    /// `align.max_dropped_fraction`: the largest share of frames alignment may drop.
+    MaxDroppedFraction,
+    /// `SegmentConfig::input_size`: the segmenter's input size, pixels.
+    SegmentInputSize,
+    /// `SegmentConfig::mean` and `std`: the segmenter's input normalisation.
+    Normalisation,
+    /// `threshold_logit` of a segmenter or a prompted decoder: the mask threshold, a logit.
+    Threshold,
+    /// `PromptConfig::min_score`: a prompted frame scoring below it is flagged.
+    PromptMinScore,
+    /// `MergeConfig::chunk_frames`: frames a reconstruction chunk holds.
+    ChunkFrames,
+    /// `MergeConfig::overlap_frames`: frames two chunks share.
+    OverlapFrames,
+    /// `MergeConfig::huber_threshold_frac`: the chunk merge's Huber threshold, a fraction.
+    HuberThreshold,
+    /// `MergeConfig::convergence_frac`: the chunk merge's convergence tolerance.
+    Convergence,
+    /// `CloudConfig::conf_filter_factor`: the confidence filter's factor.
+    ConfFilter,
+    /// `CloudConfig::sample_ratio`: the share of confident points kept.
+    SampleRatio,
 }
 
 impl Setting {
@@ -57,6 +91,19 @@ impl Setting {
             Setting::TraceRefinement => "trace_refinement",
             Setting::ModelWidth => "model_width",
             Setting::Threads => "session.threads",
+            Setting::ZBufferPointsPerCell => "vote.zbuffer.points_per_cell",
+            Setting::MinOutlierResidual => "align.min_outlier_residual_m",
+            Setting::MaxDroppedFraction => "align.max_dropped_fraction",
+            Setting::SegmentInputSize => "input_size",
+            Setting::Normalisation => "mean/std",
+            Setting::Threshold => "threshold_logit",
+            Setting::PromptMinScore => "min_score",
+            Setting::ChunkFrames => "merge.chunk_frames",
+            Setting::OverlapFrames => "merge.overlap_frames",
+            Setting::HuberThreshold => "merge.huber_threshold_frac",
+            Setting::Convergence => "merge.convergence_frac",
+            Setting::ConfFilter => "cloud.conf_filter_factor",
+            Setting::SampleRatio => "cloud.sample_ratio",
         }
     }
 }
@@ -83,7 +130,8 @@ pub struct ConfigError {
     pub value: String,
 }
 
-fn non_negative(setting: Setting, v: f64) -> Result<(), ConfigError> {
+/// `v` finite and at least 0.
+pub(crate) fn non_negative(setting: Setting, v: f64) -> Result<(), ConfigError> {
     check(
         setting,
         v.is_finite() && v >= 0.0,
@@ -92,14 +140,16 @@ fn non_negative(setting: Setting, v: f64) -> Result<(), ConfigError> {
     )
 }
 
-fn positive(setting: Setting, v: Option<f64>) -> Result<(), ConfigError> {
+/// `v`, when given, finite and above 0.
+pub(crate) fn positive(setting: Setting, v: Option<f64>) -> Result<(), ConfigError> {
     match v {
         Some(x) => check(setting, x.is_finite() && x > 0.0, "a positive number", x),
         None => Ok(()),
     }
 }
 
-fn check(
+/// `ok`, else the setting with its allowed range and the value given.
+pub(crate) fn check(
     setting: Setting,
     ok: bool,
     allowed: &'static str,
@@ -113,101 +163,6 @@ fn check(
             allowed,
             value: value.to_string(),
         })
-    }
-}
-
-impl MeasureConfig {
-    /// Checks the tunable settings' ranges (the first one outside names itself).
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let vote = &self.vote;
-        non_negative(Setting::DepthTolerance, vote.depth_tolerance_m)?;
-        non_negative(Setting::MinDepth, vote.min_depth_m)?;
-        non_negative(Setting::SlopeTolerance, vote.slope_tolerance)?;
-        if let VoteRule::Visibility { min_fraction, .. } = vote.rule {
-            check(
-                Setting::MinFraction,
-                (0.0..=1.0).contains(&min_fraction),
-                "in [0, 1]",
-                min_fraction,
-            )?;
-        }
-        if let ZBufferCell::Fixed(px) = vote.zbuffer {
-            check(
-                Setting::ZBufferCell,
-                (1..=256).contains(&px),
-                "auto or 1..256 pixels",
-                format!("{:?}", px.to_string()),
-            )?;
-        }
-        non_negative(Setting::OutlierMads, self.align.outlier_mads)?;
-        let n = self.area.target_points_per_cell;
-        check(
-            Setting::PointsPerCell,
-            n.is_finite() && n >= 1.0,
-            "at least 1",
-            n,
-        )
-    }
-}
-
-impl GeorefConfig {
-    /// Checks the tunable settings' ranges (the first one outside names itself).
-    ///
-    /// ```
-    /// use atoll::georef::GeorefConfig;
-    /// let cfg = GeorefConfig { trace_refinement: 9, ..GeorefConfig::default() };
-    /// assert_eq!(
-    ///     cfg.validate().unwrap_err().to_string(),
-    ///     "trace_refinement must be between 1 and 8, got 9"
-    /// );
-    /// ```
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        positive(Setting::RasterCell, self.raster_cell_size_m)?;
-        positive(Setting::MinIslandArea, Some(self.coastline.min_area_m2))?;
-        positive(Setting::Ruler, self.coastline.headline_ruler_m)?;
-        check(
-            Setting::TraceRefinement,
-            (1..=8).contains(&self.trace_refinement),
-            "between 1 and 8",
-            self.trace_refinement,
-        )
-    }
-}
-
-impl ReconstructRunConfig {
-    /// Checks the model width and the session's settings (the chunk plan and cloud filter
-    /// check themselves: [`MergeConfig::validate`](crate::reconstruct::MergeConfig::validate)).
-    ///
-    /// ```
-    /// use atoll::pipeline::reconstruct::ReconstructRunConfig;
-    /// let cfg = ReconstructRunConfig { model_width: 500, ..ReconstructRunConfig::default() };
-    /// assert!(cfg.validate().is_err());
-    /// ```
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let w = self.model_width;
-        check(
-            Setting::ModelWidth,
-            (14..=8190).contains(&w) && w % 14 == 0,
-            "a multiple of 14 pixels between 14 and 8190",
-            w,
-        )?;
-        self.session.validate()
-    }
-}
-
-impl SessionConfig {
-    /// Checks the thread count (at least 1 when given).
-    ///
-    /// ```
-    /// use atoll::infer::{Device, SessionConfig};
-    /// let cfg = SessionConfig { device: Device::Cpu, threads: Some(0) };
-    /// assert_eq!(cfg.validate().unwrap_err().to_string(), "session.threads must be at least 1, got 0");
-    /// ```
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        match self.threads {
-            Some(n) => check(Setting::Threads, n >= 1, "at least 1", n),
-            None => Ok(()),
-        }
     }
 }
 

@@ -43,6 +43,7 @@ pub use tuning::{FramesVoteConfig, ProjectionReuse, VotePlan};
 
 use crate::camera::{Camera, Intrinsics};
 use crate::mask::Mask;
+use crate::setting::{check, non_negative, positive, ConfigError, Setting};
 use rayon::prelude::*;
 use zbuffer::{Projector, MAX_CELL_PX};
 
@@ -186,27 +187,37 @@ impl VoteConfig {
         }
     }
 
-    fn validate(&self) -> Result<(), VoteError> {
-        let bad = |reason: String| Err(VoteError::InvalidConfig { reason });
-        for (name, v) in [
-            ("min_depth_m", self.min_depth_m),
-            ("depth_tolerance_m", self.depth_tolerance_m),
-            ("slope_tolerance", self.slope_tolerance),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(format!("{name} must be finite and ≥ 0, got {v}"));
-            }
+    /// Checks the settings' ranges (the first one outside names itself).
+    ///
+    /// ```
+    /// use atoll::setting::Setting;
+    /// use atoll::vote::{VoteConfig, ZBufferCell};
+    /// let cfg = VoteConfig { zbuffer: ZBufferCell::Fixed(0), ..VoteConfig::default() };
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::ZBufferCell);
+    /// assert!(VoteConfig::paper().validate().is_ok());
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        non_negative(Setting::DepthTolerance, self.depth_tolerance_m)?;
+        non_negative(Setting::MinDepth, self.min_depth_m)?;
+        non_negative(Setting::SlopeTolerance, self.slope_tolerance)?;
+        if let VoteRule::Visibility { min_fraction, .. } = self.rule {
+            check(
+                Setting::MinFraction,
+                (0.0..=1.0).contains(&min_fraction),
+                "in [0, 1]",
+                min_fraction,
+            )?;
         }
         match self.zbuffer {
-            ZBufferCell::Fixed(0) => bad("the z-buffer cell side must be at least 1 pixel".into()),
-            ZBufferCell::Auto { points_per_cell }
-                if !(points_per_cell.is_finite() && points_per_cell > 0.0) =>
-            {
-                bad(format!(
-                    "points_per_cell must be finite and > 0, got {points_per_cell}"
-                ))
+            ZBufferCell::Fixed(px) => check(
+                Setting::ZBufferCell,
+                (1..=256).contains(&px),
+                "auto or 1..256 pixels",
+                format!("{:?}", px.to_string()),
+            ),
+            ZBufferCell::Auto { points_per_cell } => {
+                positive(Setting::ZBufferPointsPerCell, Some(points_per_cell))
             }
-            _ => Ok(()),
         }
     }
 }
@@ -240,10 +251,14 @@ pub enum VoteError {
         /// Points given.
         points: usize,
     },
-    /// A configuration value is out of range.
-    #[error("invalid voting configuration: {reason}")]
+    /// A setting is out of range.
+    #[error("invalid voting configuration: {0}")]
+    Config(#[from] ConfigError),
+    /// The frames or images cannot be voted at all (too many frames, images too large,
+    /// configurations that cannot be voted together).
+    #[error("cannot vote: {reason}")]
     InvalidConfig {
-        /// Which value and why.
+        /// Why.
         reason: String,
     },
 }

@@ -293,6 +293,44 @@ fn bad_options_are_usage_errors() {
     assert!(err.contains("--zbuffer-cell"), "{err}");
     let run = h.atoll(["run", "--no-such-flag"]);
     assert_eq!(run.code(), 2);
+    // The model stages' settings name their flags too, before any frame is read.
+    for (args, want) in [
+        (
+            &["reconstruct", "--chunk", "30", "--overlap", "30"][..],
+            "--overlap must be between 1 frame and the chunk's frames less one, got 30",
+        ),
+        (
+            &["reconstruct", "--sample-ratio", "0"][..],
+            "--sample-ratio must be in (0, 1], got 0",
+        ),
+        (
+            &["segment", "--std", "0,1,1"][..],
+            "--mean/--std must be a finite mean and a positive std per channel",
+        ),
+        (
+            &[
+                "segment",
+                "--encoder",
+                "e.onnx",
+                "--decoder",
+                "d.onnx",
+                "--tracking",
+                "t.json",
+                "--prompt-min-score",
+                "2",
+            ][..],
+            "--prompt-min-score must be between 0 and 1, got 2",
+        ),
+    ] {
+        let mut argv: Vec<&str> = args.to_vec();
+        argv.extend(["--frames", "nowhere", "--out", "o"]);
+        if !args.contains(&"--encoder") {
+            argv.extend(["--model", "m.onnx"]);
+        }
+        let run = h.atoll(argv);
+        assert_eq!(run.code(), 2, "{args:?}: {}", run.stderr());
+        assert!(run.stderr().contains(want), "{args:?}: {}", run.stderr());
+    }
 }
 
 #[test]

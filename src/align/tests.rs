@@ -346,7 +346,7 @@ fn errors_say_what_is_wrong() {
     };
     assert!(matches!(
         align(&tri, &tri, &cfg),
-        Err(AlignError::InvalidConfig { .. })
+        Err(AlignError::Config(_))
     ));
 }
 

@@ -160,9 +160,8 @@ impl ReconstructOptions {
             sample_ratio: self.sample_ratio,
             seed: self.thin_seed,
         };
-        let bad = |e: atoll::reconstruct::MergeError| UsageError(e.to_string());
-        merge.validate().map_err(bad)?;
-        cloud.validate().map_err(bad)?;
+        merge.validate().map_err(super::bad_setting)?;
+        cloud.validate().map_err(super::bad_setting)?;
         Ok((merge, cloud))
     }
 }

@@ -70,7 +70,7 @@ impl PromptOptions {
             border_negatives: self.prompt_border_negatives,
             threshold_logit,
         };
-        cfg.validate().map_err(|e| UsageError(e.to_string()))?;
+        cfg.validate().map_err(super::bad_setting)?;
         Ok(cfg)
     }
 }
@@ -147,7 +147,7 @@ impl SegmentOptions {
             std: self.std.0,
             threshold_logit: self.threshold,
         };
-        cfg.validate().map_err(|e| UsageError(e.to_string()))?;
+        cfg.validate().map_err(super::bad_setting)?;
         Ok(cfg)
     }
 }

@@ -33,6 +33,9 @@ pub struct PromptedModels<'a> {
 /// Why a promptable segmentation run failed.
 #[derive(Debug, thiserror::Error)]
 pub enum PromptedRunError {
+    /// A setting is out of range.
+    #[error(transparent)]
+    Config(#[from] crate::setting::ConfigError),
     /// A frame could not be listed or read (the error names it).
     #[error(transparent)]
     Frames(#[from] FrameError),
@@ -111,6 +114,8 @@ pub fn segment_prompted_folder(
     session: &SessionConfig,
     progress: &dyn Fn(u64, u64),
 ) -> Result<InferenceRecord, PromptedRunError> {
+    cfg.validate()?;
+    session.validate()?;
     let paths = list_frames(frames)?;
     let (fw, fh) = frames_size(&paths)?;
     let names = mask_names(&paths)?;

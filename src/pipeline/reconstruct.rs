@@ -15,6 +15,7 @@ use crate::reconstruct::{
     estimate_intrinsics, model_input_size, plan_chunks, select_points, ChunkMerger, CloudConfig,
     MergeConfig, MergeError,
 };
+use crate::setting::{check, ConfigError, Setting};
 use std::ops::Range;
 use std::path::Path;
 use std::time::Instant;
@@ -51,12 +52,37 @@ impl Default for ReconstructRunConfig {
     }
 }
 
+impl ReconstructRunConfig {
+    /// Checks the model width, the chunk plan, the cloud filter and the session's settings.
+    ///
+    /// ```
+    /// use atoll::pipeline::reconstruct::ReconstructRunConfig;
+    /// let cfg = ReconstructRunConfig { model_width: 500, ..ReconstructRunConfig::default() };
+    /// assert!(cfg.validate().is_err());
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let w = self.model_width;
+        check(
+            Setting::ModelWidth,
+            (14..=8190).contains(&w) && w % 14 == 0,
+            "a multiple of 14 pixels between 14 and 8190",
+            w,
+        )?;
+        self.merge.validate()?;
+        self.cloud.validate()?;
+        self.session.validate()
+    }
+}
+
 /// The model input width Pi3 is run at by default, pixels.
 pub const DEFAULT_MODEL_WIDTH: usize = 504;
 
 /// Why a reconstruction failed.
 #[derive(Debug, thiserror::Error)]
 pub enum ReconstructRunError {
+    /// A setting is out of range.
+    #[error(transparent)]
+    Config(#[from] crate::setting::ConfigError),
     /// A frame could not be listed or read (the error names it).
     #[error(transparent)]
     Frames(#[from] FrameError),
@@ -90,6 +116,7 @@ pub fn reconstruct_folder(
     cfg: &ReconstructRunConfig,
     progress: &dyn Fn(u64, u64),
 ) -> Result<InferenceRecord, ReconstructRunError> {
+    cfg.validate()?;
     let paths = list_frames(frames)?;
     let (fw, fh) = frames_size(&paths)?;
     let mut model = Reconstructor::load(model_path, &cfg.session, cfg.model_kind)?;

@@ -15,6 +15,9 @@ use std::time::Instant;
 /// Why a segmentation run failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SegmentRunError {
+    /// A setting is out of range.
+    #[error(transparent)]
+    Config(#[from] crate::setting::ConfigError),
     /// A frame could not be listed or read (the error names it).
     #[error(transparent)]
     Frames(#[from] FrameError),
@@ -75,6 +78,8 @@ pub fn segment_folder(
     session: &SessionConfig,
     progress: &dyn Fn(u64, u64),
 ) -> Result<InferenceRecord, SegmentRunError> {
+    cfg.validate()?;
+    session.validate()?;
     let paths = list_frames(frames)?;
     let (fw, fh) = frames_size(&paths)?;
     let mask_names = mask_names(&paths)?;

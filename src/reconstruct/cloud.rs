@@ -4,6 +4,7 @@
 use super::{ChunkPrediction, MergeError};
 use crate::camera::Pose;
 use crate::cloud::PointCloud;
+use crate::setting::{check, non_negative, ConfigError, Setting};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -48,20 +49,21 @@ impl Default for CloudConfig {
 
 impl CloudConfig {
     /// Checks every value; the error names the setting.
-    pub fn validate(&self) -> Result<(), MergeError> {
-        if !(self.conf_filter_factor >= 0.0 && self.conf_filter_factor.is_finite()) {
-            return Err(MergeError::InvalidConfig(format!(
-                "confidence filter factor must be ≥ 0, got {}",
-                self.conf_filter_factor
-            )));
-        }
-        if !(self.sample_ratio > 0.0 && self.sample_ratio <= 1.0) {
-            return Err(MergeError::InvalidConfig(format!(
-                "sample ratio must be in (0, 1], got {}",
-                self.sample_ratio
-            )));
-        }
-        Ok(())
+    ///
+    /// ```
+    /// use atoll::reconstruct::CloudConfig;
+    /// use atoll::setting::Setting;
+    /// let cfg = CloudConfig { sample_ratio: 0.0, ..CloudConfig::default() };
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::SampleRatio);
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        non_negative(Setting::ConfFilter, self.conf_filter_factor)?;
+        check(
+            Setting::SampleRatio,
+            self.sample_ratio > 0.0 && self.sample_ratio <= 1.0,
+            "in (0, 1]",
+            self.sample_ratio,
+        )
     }
 }
 

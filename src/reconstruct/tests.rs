@@ -189,10 +189,7 @@ fn plans_cover_every_frame_once_with_the_overlap() {
         overlap_frames: 60,
         ..MergeConfig::default()
     };
-    assert!(matches!(
-        plan_chunks(10, &bad),
-        Err(MergeError::InvalidConfig(_))
-    ));
+    assert!(matches!(plan_chunks(10, &bad), Err(MergeError::Config(_))));
 }
 
 /// A scene: `frames` cameras looking at a bumpy ground, pointmaps of `w×h`.

@@ -185,8 +185,10 @@ fn validate<E: std::error::Error + 'static>(
         source: VoteError::InvalidConfig { reason },
     };
     for cfg in configs {
-        cfg.validate()
-            .map_err(|source| FramesError::Vote { frame: 0, source })?;
+        cfg.validate().map_err(|e| FramesError::Vote {
+            frame: 0,
+            source: e.into(),
+        })?;
     }
     if frames > MAX_FRAMES {
         return Err(invalid(format!(

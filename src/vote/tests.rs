@@ -388,7 +388,7 @@ fn errors_on_mismatch_and_bad_config() {
         let e = c
             .add_frame(&points, &cam, &Mask::empty(64, 48), &bad)
             .unwrap_err();
-        assert!(matches!(e, VoteError::InvalidConfig { .. }), "{bad:?}");
+        assert!(matches!(e, VoteError::Config(_)), "{bad:?}");
     }
     assert_eq!(c.visible, vec![0; 3]);
     // Non-finite points are simply never in frame.
