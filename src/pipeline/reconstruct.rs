@@ -12,8 +12,8 @@ use crate::io::ply::write_ply;
 use crate::io::report::{ChunkRecord, InferenceRecord};
 use crate::pipeline::{commit_model_run, ModelRun};
 use crate::reconstruct::{
-    estimate_intrinsics, model_input_size, plan_chunks, select_points, ChunkMerger, CloudConfig,
-    MergeConfig, MergeError,
+    estimate_intrinsics, model_input_size, plan_chunks, select_points, ChunkMerger, ChunkPlan,
+    ChunkPrediction, CloudConfig, MergeConfig, MergeError, MergeStep,
 };
 use crate::setting::{check, ConfigError, Setting};
 use std::ops::Range;
@@ -124,21 +124,7 @@ pub fn reconstruct_folder(
         .fixed_size()
         .unwrap_or_else(|| model_input_size(fw, fh, cfg.model_width));
     let plan = plan_chunks(paths.len(), &cfg.merge)?;
-    if let Some(n) = model.fixed_frames() {
-        if plan.iter().any(|c| c.frames.len() != n) {
-            return Err(model
-                .model()
-                .signature_error(format!(
-                    "the model takes exactly {n} frames per run, which this chunk plan of {} \
-                     frames (chunks of {}, overlapping by {}) does not give; export the model \
-                     with a dynamic frame axis",
-                    paths.len(),
-                    cfg.merge.chunk_frames,
-                    cfg.merge.overlap_frames
-                ))
-                .into());
-        }
-    }
+    check_fixed_frames(&model, &plan, paths.len(), &cfg.merge)?;
     log::info!(
         "{} frames of {fw}×{fh} at {mw}×{mh} in {} chunks with a {} model, ONNX Runtime {} ({}) \
          on {}",
@@ -151,28 +137,12 @@ pub fn reconstruct_folder(
     );
     // Every file is staged and lands only when all are written.
     let mut output = StagedOutput::create(out)?;
-
     let mut merger = ChunkMerger::new(cfg.merge.clone())?;
-    let mut poses: Vec<Pose> = Vec::with_capacity(paths.len());
-    let mut intrinsics: Vec<Option<[f64; 4]>> = Vec::with_capacity(paths.len());
-    let mut cloud = PointCloud {
-        positions: Vec::new(),
-        colors: Some(Vec::new()),
-    };
-    let mut chunks = Vec::with_capacity(plan.len());
+    let mut kept = Kept::with_capacity(paths.len(), plan.len());
     let mut model_s = 0.0;
     progress(0, plan.len() as u64);
     for (k, c) in plan.iter().enumerate() {
-        let tensors = paths[c.frames.clone()]
-            .iter()
-            .map(|p| read_frame(p).map(|img| to_tensor(&img, mw, mh)))
-            .collect::<Result<Vec<FrameTensor>, _>>()?;
-        let mut input = Vec::with_capacity(tensors.len() * 3 * mw * mh);
-        let mut colors = Vec::with_capacity(tensors.len() * mw * mh);
-        for t in tensors {
-            input.extend_from_slice(&t.chw);
-            colors.extend_from_slice(&t.rgb);
-        }
+        let (input, colors) = chunk_input(&paths[c.frames.clone()], mw, mh)?;
         let t = Instant::now();
         let out = model.predict(input, c.frames.len(), mw, mh)?;
         let (mut pred, model_k) = (out.prediction, out.intrinsics);
@@ -184,63 +154,18 @@ pub fn reconstruct_folder(
             }
         })?;
         let local = c.owned.start - c.frames.start..c.owned.end - c.frames.start;
-        for i in local.clone() {
-            let px = mw * mh;
-            let (Some(pose), Some(points), Some(conf)) = (
-                pred.poses.get(i),
-                pred.points.get(i * px..(i + 1) * px),
-                pred.conf_logits.get(i * px..(i + 1) * px),
-            ) else {
-                continue;
-            };
-            poses.push(*pose);
-            // VGGT's come from its field of view, Pi3's from the points.
-            let k = match &model_k {
-                Some(ks) => ks.get(i).copied(),
-                None => estimate_intrinsics(points, conf, pose, mw, mh),
-            };
-            intrinsics.push(k);
-        }
+        kept.cameras(&pred, local.clone(), model_k.as_deref(), (mw, mh));
         let part = select_points(&pred, local, Some(&colors), &cfg.cloud, k)?;
-        cloud.positions.extend_from_slice(&part.positions);
-        if let (Some(all), Some(c)) = (cloud.colors.as_mut(), part.colors) {
-            all.extend(c);
-        }
+        kept.points(part);
         if cfg.chunk_clouds {
             let whole = select_points(&pred, 0..pred.frames(), Some(&colors), &cfg.cloud, k)?;
             output.write(&format!("pcd/{k}_pcd.ply"), |w| write_ply(w, &whole))?;
         }
-        if let Some(fit) = &step.fit {
-            log::info!(
-                "chunk {k} {:?}: scale {:.6}, {} points, {:.1} % within the Huber threshold, \
-                 median residual {:.3e}",
-                c.frames,
-                fit.sim3.scale,
-                fit.correspondences,
-                100.0 * fit.inlier_fraction,
-                fit.median_residual
-            );
-        }
-        chunks.push(ChunkRecord {
-            frames: [c.frames.start, c.frames.end],
-            scale: step.sim3.scale,
-            correspondences: step.fit.map_or(0, |f| f.correspondences),
-            inlier_fraction: step.fit.map(|f| f.inlier_fraction),
-            median_residual: step.fit.map(|f| f.median_residual),
-            huber_threshold: step.fit.map(|f| f.huber_threshold),
-        });
+        kept.chunks.push(chunk_record(k, c, &step));
         progress(k as u64 + 1, plan.len() as u64);
     }
-    let intrinsics: Option<Vec<[f64; 4]>> = intrinsics.into_iter().collect();
-    if intrinsics.is_none() {
-        log::warn!("intrinsics could not be recovered for every frame; intrinsic.txt not written");
-    }
-    let rec = Reconstruction {
-        poses,
-        cloud,
-        intrinsics,
-    };
-    write_reconstruction(&mut output, &rec)?;
+    let chunks = std::mem::take(&mut kept.chunks);
+    write_reconstruction(&mut output, &kept.into_reconstruction())?;
     let run = ModelRun {
         stage: "reconstruct",
         model: model_path,
@@ -253,4 +178,138 @@ pub fn reconstruct_folder(
         model_kind: Some(model.kind().name()),
     };
     Ok(commit_model_run(output, run, Some(chunks), None)?)
+}
+
+/// Refuses a chunk plan a graph with a fixed frame count cannot run.
+fn check_fixed_frames(
+    model: &Reconstructor,
+    plan: &[ChunkPlan],
+    frames: usize,
+    merge: &MergeConfig,
+) -> Result<(), ReconstructRunError> {
+    match model.fixed_frames() {
+        Some(n) if plan.iter().any(|c| c.frames.len() != n) => Err(model
+            .model()
+            .signature_error(format!(
+                "the model takes exactly {n} frames per run, which this chunk plan of {frames} \
+                 frames (chunks of {}, overlapping by {}) does not give; export the model \
+                 with a dynamic frame axis",
+                merge.chunk_frames, merge.overlap_frames
+            ))
+            .into()),
+        _ => Ok(()),
+    }
+}
+
+/// One chunk's frames as the model's input (frames × 3 × h × w) and their colours per pixel.
+fn chunk_input(
+    paths: &[std::path::PathBuf],
+    mw: usize,
+    mh: usize,
+) -> Result<(Vec<f32>, Vec<[u8; 3]>), ReconstructRunError> {
+    let tensors = paths
+        .iter()
+        .map(|p| read_frame(p).map(|img| to_tensor(&img, mw, mh)))
+        .collect::<Result<Vec<FrameTensor>, _>>()?;
+    let mut input = Vec::with_capacity(tensors.len() * 3 * mw * mh);
+    let mut colors = Vec::with_capacity(tensors.len() * mw * mh);
+    for t in tensors {
+        input.extend_from_slice(&t.chw);
+        colors.extend_from_slice(&t.rgb);
+    }
+    Ok((input, colors))
+}
+
+/// The chunk's merge step as `inference.json` records it (and as the log says it).
+fn chunk_record(k: usize, c: &ChunkPlan, step: &MergeStep) -> ChunkRecord {
+    if let Some(fit) = &step.fit {
+        log::info!(
+            "chunk {k} {:?}: scale {:.6}, {} points, {:.1} % within the Huber threshold, \
+             median residual {:.3e}",
+            c.frames,
+            fit.sim3.scale,
+            fit.correspondences,
+            100.0 * fit.inlier_fraction,
+            fit.median_residual
+        );
+    }
+    ChunkRecord {
+        frames: [c.frames.start, c.frames.end],
+        scale: step.sim3.scale,
+        correspondences: step.fit.map_or(0, |f| f.correspondences),
+        inlier_fraction: step.fit.map(|f| f.inlier_fraction),
+        median_residual: step.fit.map(|f| f.median_residual),
+        huber_threshold: step.fit.map(|f| f.huber_threshold),
+    }
+}
+
+/// What the chunks contribute to the reconstruction: each frame's camera once (from the chunk
+/// that owns it), the owned frames' points, and the chunk records.
+struct Kept {
+    poses: Vec<Pose>,
+    intrinsics: Vec<Option<[f64; 4]>>,
+    cloud: PointCloud,
+    chunks: Vec<ChunkRecord>,
+}
+
+impl Kept {
+    fn with_capacity(frames: usize, chunks: usize) -> Kept {
+        Kept {
+            poses: Vec::with_capacity(frames),
+            intrinsics: Vec::with_capacity(frames),
+            cloud: PointCloud {
+                positions: Vec::new(),
+                colors: Some(Vec::new()),
+            },
+            chunks: Vec::with_capacity(chunks),
+        }
+    }
+
+    /// The poses and intrinsics of the chunk's `local` frames: VGGT's intrinsics come from
+    /// its field of view (`model_k`), Pi3's from the points.
+    fn cameras(
+        &mut self,
+        pred: &ChunkPrediction,
+        local: Range<usize>,
+        model_k: Option<&[[f64; 4]]>,
+        (mw, mh): (usize, usize),
+    ) {
+        let px = mw * mh;
+        for i in local {
+            let (Some(pose), Some(points), Some(conf)) = (
+                pred.poses.get(i),
+                pred.points.get(i * px..(i + 1) * px),
+                pred.conf_logits.get(i * px..(i + 1) * px),
+            ) else {
+                continue;
+            };
+            self.poses.push(*pose);
+            let k = match model_k {
+                Some(ks) => ks.get(i).copied(),
+                None => estimate_intrinsics(points, conf, pose, mw, mh),
+            };
+            self.intrinsics.push(k);
+        }
+    }
+
+    fn points(&mut self, part: PointCloud) {
+        self.cloud.positions.extend_from_slice(&part.positions);
+        if let (Some(all), Some(c)) = (self.cloud.colors.as_mut(), part.colors) {
+            all.extend(c);
+        }
+    }
+
+    fn into_reconstruction(self) -> Reconstruction {
+        let intrinsics: Option<Vec<[f64; 4]>> = self.intrinsics.into_iter().collect();
+        if intrinsics.is_none() {
+            log::warn!(
+                "intrinsics could not be recovered for every frame; intrinsic.txt not written"
+            );
+        }
+        Reconstruction {
+            poses: self.poses,
+            cloud: self.cloud,
+            intrinsics,
+        }
+    }
 }
