@@ -370,45 +370,69 @@ pub fn write_las<W>(
 where
     W: Write + Seek + Send + Sync + Debug + 'static,
 {
-    let points_xy = cloud.points_xy;
-    let colors = cloud.colors;
     let wkt = las_wkt(meta)?;
-    if let Some(c) = colors {
-        if c.len() != points_xy.len() {
+    let classes = checked_classes(cloud)?;
+    let offsets = checked_offsets(cloud.points_xy)?;
+    let header = las_header(meta, wkt, offsets, cloud.colors.is_some(), compression)?;
+    let start = w.stream_position().map_err(las::Error::from)?;
+    let mut writer = Writer::new(w, header)?;
+    for (i, p) in cloud.points_xy.iter().enumerate() {
+        let color = cloud.colors.and_then(|c| c.get(i)).map(|c| Color {
+            red: u16::from(c[0]) * 257,
+            green: u16::from(c[1]) * 257,
+            blue: u16::from(c[2]) * 257,
+        });
+        writer.write_point(Point {
+            x: p[0],
+            y: p[1],
+            z: p[2],
+            return_number: 1,
+            number_of_returns: 1,
+            gps_time: Some(0.0),
+            color,
+            classification: classes
+                .as_ref()
+                .map_or(Classification::CreatedNeverClassified, |c| c[i]),
+            ..Default::default()
+        })?;
+    }
+    let mut w = writer.into_inner()?;
+    zero_legacy_counts(&mut w, start).map_err(las::Error::from)?;
+    Ok(w)
+}
+
+/// The cloud's classes as LAS classifications, after checking that colours and classes have
+/// one entry per point.
+fn checked_classes(cloud: &LasCloud) -> Result<Option<Vec<Classification>>, LasError> {
+    let points = cloud.points_xy.len();
+    if let Some(c) = cloud.colors {
+        if c.len() != points {
             return Err(LasError::ColorCount {
-                points: points_xy.len(),
+                points,
                 colors: c.len(),
             });
         }
     }
-    let classes = match cloud.classes {
-        Some(c) if c.len() != points_xy.len() => {
-            return Err(LasError::ClassCount {
-                points: points_xy.len(),
-                classes: c.len(),
+    match cloud.classes {
+        Some(c) if c.len() != points => Err(LasError::ClassCount {
+            points,
+            classes: c.len(),
+        }),
+        Some(c) => c
+            .iter()
+            .enumerate()
+            .map(|(index, &class)| {
+                Classification::new(class).map_err(|_| LasError::BadClass { index, class })
             })
-        }
-        Some(c) => Some(
-            c.iter()
-                .enumerate()
-                .map(|(index, &class)| {
-                    Classification::new(class).map_err(|_| LasError::BadClass { index, class })
-                })
-                .collect::<Result<Vec<_>, _>>()?,
-        ),
-        None => None,
-    };
-    let date = match meta.creation_date {
-        Some(d) => Some(
-            chrono::NaiveDate::from_yo_opt(i32::from(d.year), u32::from(d.day_of_year)).ok_or(
-                LasError::BadDate {
-                    year: d.year,
-                    day_of_year: d.day_of_year,
-                },
-            )?,
-        ),
-        None => None,
-    };
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some),
+        None => Ok(None),
+    }
+}
+
+/// The header's offsets: the rounded middle of the points' extent per axis, after checking
+/// that every coordinate is finite and fits the 32-bit integers at [`LAS_SCALE_M`].
+fn checked_offsets(points_xy: &[[f64; 3]]) -> Result<[f64; 3], LasError> {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for (index, p) in points_xy.iter().enumerate() {
@@ -420,23 +444,39 @@ where
             hi[k] = hi[k].max(p[k]);
         }
     }
-    let offset = |k: usize| {
-        if points_xy.is_empty() {
-            0.0
-        } else {
-            ((lo[k] + hi[k]) / 2.0).round()
-        }
-    };
-    let offsets = [offset(0), offset(1), offset(2)];
+    if points_xy.is_empty() {
+        return Ok([0.0; 3]);
+    }
+    let offsets = [0, 1, 2].map(|k| ((lo[k] + hi[k]) / 2.0).round());
     let limit_m = f64::from(i32::MAX) * LAS_SCALE_M;
-    if (0..3)
-        .any(|k| !points_xy.is_empty() && (hi[k] - offsets[k]).max(offsets[k] - lo[k]) > limit_m)
-    {
+    if (0..3).any(|k| (hi[k] - offsets[k]).max(offsets[k] - lo[k]) > limit_m) {
         return Err(LasError::TooWide);
     }
+    Ok(offsets)
+}
 
+/// The LAS 1.4 header: point format 6 (7 with colours), the WKT and vertical VLRs, scale and
+/// offsets, the creation date.
+fn las_header(
+    meta: &LasMeta,
+    wkt: String,
+    offsets: [f64; 3],
+    colors: bool,
+    compression: LasCompression,
+) -> Result<las::Header, LasError> {
+    let date = match meta.creation_date {
+        Some(d) => Some(
+            chrono::NaiveDate::from_yo_opt(i32::from(d.year), u32::from(d.day_of_year)).ok_or(
+                LasError::BadDate {
+                    year: d.year,
+                    day_of_year: d.day_of_year,
+                },
+            )?,
+        ),
+        None => None,
+    };
     let mut builder = Builder::from(Version::new(1, 4));
-    let mut format = las::point::Format::new(if colors.is_some() { 7 } else { 6 })?;
+    let mut format = las::point::Format::new(if colors { 7 } else { 6 })?;
     format.is_compressed = compression == LasCompression::Laz;
     builder.point_format = format;
     builder.generating_software = format!("atoll {}", env!("CARGO_PKG_VERSION"));
@@ -466,41 +506,17 @@ where
         y: t(1),
         z: t(2),
     };
-    let header = builder.into_header()?;
-    let start = w.stream_position().map_err(las::Error::from)?;
+    Ok(builder.into_header()?)
+}
 
-    let mut writer = Writer::new(w, header)?;
-    for (i, p) in points_xy.iter().enumerate() {
-        let color = colors.and_then(|c| c.get(i)).map(|c| Color {
-            red: u16::from(c[0]) * 257,
-            green: u16::from(c[1]) * 257,
-            blue: u16::from(c[2]) * 257,
-        });
-        writer.write_point(Point {
-            x: p[0],
-            y: p[1],
-            z: p[2],
-            return_number: 1,
-            number_of_returns: 1,
-            gps_time: Some(0.0),
-            color,
-            classification: classes
-                .as_ref()
-                .map_or(Classification::CreatedNeverClassified, |c| c[i]),
-            ..Default::default()
-        })?;
-    }
-    let mut w = writer.into_inner()?;
-    // LAS 1.4 R15: with point formats 6–10 the legacy counts must be 0 (readers take the 64-bit
-    // counts); the las crate 0.11 fills them whenever they fit, so they are zeroed here.
-    let mut zero_legacy = || -> std::io::Result<()> {
-        w.seek(SeekFrom::Start(start + LEGACY_COUNTS_OFFSET))?;
-        w.write_all(&[0u8; 24])?;
-        w.seek(SeekFrom::End(0))?;
-        Ok(())
-    };
-    zero_legacy().map_err(las::Error::from)?;
-    Ok(w)
+/// LAS 1.4 R15: with point formats 6–10 the legacy counts must be 0 (readers take the 64-bit
+/// counts); the las crate 0.11 fills them whenever they fit, so they are zeroed here, in the
+/// header written at `start`.
+fn zero_legacy_counts<W: Write + Seek>(w: &mut W, start: u64) -> std::io::Result<()> {
+    w.seek(SeekFrom::Start(start + LEGACY_COUNTS_OFFSET))?;
+    w.write_all(&[0u8; 24])?;
+    w.seek(SeekFrom::End(0))?;
+    Ok(())
 }
 
 #[cfg(test)]
