@@ -43,11 +43,9 @@ use std::time::Instant;
 /// The masks were computed on the frames GES rendered, so the GES cameras project a point into
 /// each mask where that frame saw the place the point stands for: a point is island when its
 /// position is over the island in most views. Through the reconstruction's own poses the votes
-/// follow the reconstruction's drift instead. Measured on `atoll synth --profile realistic`
-/// scenes (tools/accuracy_matrix.py, docs/method.md), GES cameras with the drift correction
-/// ([`crate::drift`]) gave the best coastline everywhere: on a 3 km × 250 m island IoU 0.975
-/// against 0.857 and a centroid 1.1 m from the truth against 20.6 m; on Liberty Island IoU
-/// 0.987 against 0.965.
+/// follow the reconstruction's drift instead. On the accuracy matrix (tools/accuracy_matrix.py)
+/// the GES cameras with the drift correction ([`crate::drift`]) give the better coastline on
+/// every scene; the measured figures are in docs/method.md, which the matrix re-runs update.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ProjectWith {
     /// The reconstruction's own poses after the global Sim(3) alignment (the paper's choice):
