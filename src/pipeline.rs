@@ -30,7 +30,8 @@ use crate::georef::{georeference_with_views, GeorefConfig, GeorefError, Products
 use crate::io::output::{OutputError, ReplacePolicy, StagedOutput};
 use crate::io::products::{write_products, write_stac, ProductsMeta, WriteProductsError};
 use crate::io::report::{
-    write_report, InferenceRecord, Report, ReportParts, RunTimings, INFERENCE_FILE,
+    write_report, InferenceRecord, InferenceReport, Inputs, Report, ReportParts, RunTimings,
+    INFERENCE_FILE,
 };
 use crate::io::shown::{folder_name, shown_path};
 use crate::io::InputError;
@@ -290,38 +291,80 @@ pub fn measure_scene(
         Some(&views),
     )?;
     check_split_band(&mut m, &p, &config.measure.consistency, inputs)?;
+    let written = write_outputs(
+        &mut output,
+        &m,
+        &p,
+        RunRecord {
+            name,
+            inputs,
+            config,
+            input_info,
+            inference,
+            read_s,
+            start,
+            products_start: t,
+        },
+        observer,
+    )?;
+    output.commit()?;
+    Ok(written)
+}
+
+/// What the report says of the run beside the measurement.
+struct RunRecord<'a> {
+    name: Option<&'a str>,
+    inputs: &'a ScenePaths,
+    config: &'a RunConfig,
+    input_info: Inputs,
+    inference: Option<InferenceReport>,
+    read_s: f64,
+    /// When the run began.
+    start: Instant,
+    /// When tracing the coastline began (the products' time counts from there).
+    products_start: Instant,
+}
+
+/// Stages the products (when the run writes them), report.json and stac.json into `output`.
+fn write_outputs(
+    output: &mut StagedOutput,
+    m: &Measurement,
+    p: &Products,
+    run: RunRecord<'_>,
+    observer: &dyn RunObserver,
+) -> Result<Report, RunError> {
     let mut products_s = None;
-    let products = match &config.georef {
+    let products = match &run.config.georef {
         Some(_) => {
             observer.stage(Stage::Products);
             let meta = ProductsMeta {
-                island_name: name.unwrap_or("island").to_string(),
-                source_scene: folder_name(&inputs.scene_folder()),
+                island_name: run.name.unwrap_or("island").to_string(),
+                source_scene: folder_name(&run.inputs.scene_folder()),
                 created_unix_s: std::time::SystemTime::now()
                     .duration_since(std::time::UNIX_EPOCH)
                     .map_or(0, |d| d.as_secs()),
             };
-            let written = write_products(&mut output, &m, &p, &meta)?;
-            products_s = Some(t.elapsed().as_secs_f64());
+            let written = write_products(output, m, p, &meta)?;
+            products_s = Some(run.products_start.elapsed().as_secs_f64());
             Some((meta, written))
         }
         None => None,
     };
     let report = Report::new(
-        &m,
+        m,
         ReportParts {
-            vote: &config.measure.vote,
-            outline: Some(&p),
-            products: products.is_some().then_some(&p),
+            vote: &run.config.measure.vote,
+            outline: Some(p),
+            products: products.is_some().then_some(p),
             timings: RunTimings {
-                read_s,
+                read_s: run.read_s,
                 products_s,
-                total_s: start.elapsed().as_secs_f64(),
+                total_s: run.start.elapsed().as_secs_f64(),
             },
         },
-        input_info,
-        name.map(str::to_string),
-        inference,
+        run.input_info,
+        run.name.map(str::to_string),
+        run.inference,
     );
     let mut report_json = Vec::new();
     output.write("report.json", |w| {
@@ -329,10 +372,9 @@ pub fn measure_scene(
         w.write_all(&report_json)
     })?;
     if let Some((meta, mut written)) = products {
-        written.record(&p, "report.json", &report_json);
-        write_stac(&mut output, &m, &p, &meta, &written)?;
+        written.record(p, "report.json", &report_json);
+        write_stac(output, m, p, &meta, &written)?;
     }
-    output.commit()?;
     Ok(report)
 }
 
