@@ -13,8 +13,8 @@ fn embedded_data_parses_whole_and_is_consistent() {
     let g = embedded();
     assert_eq!(
         g.len(),
-        1042,
-        "970 LINZ places + 1 curated + 71 world islands"
+        1050,
+        "970 LINZ places + 1 curated + 79 world islands"
     );
     for p in g.places() {
         let [w, s, e, n] = p.bbox_deg;
@@ -425,4 +425,50 @@ fn suggestions_rank_by_similarity_then_size_within_the_margin() {
         message.contains("nothing similar either: add the island"),
         "{message}"
     );
+}
+
+/// The famous islands added for issue 29 locate by name, near their well-known centres and with
+/// about their well-known land areas (public figures, rounded); Poveglia's GSHHG polygon is a
+/// fragment of the island (0.5 of its 7 ha), so only its position is checked.
+#[test]
+fn issue_29_islands_locate_near_their_public_centres() {
+    let g = embedded();
+    // (query, name, latitude, longitude, land area km² or none)
+    for (q, name, lat, lon, area_km2) in [
+        ("Mykonos", "Mykonos", 37.45, 25.37, Some(85.5)),
+        ("Staten Island", "Staten Island", 40.58, -74.15, Some(152.0)),
+        ("Koh Samui", "Koh Samui", 9.50, 100.00, Some(228.7)),
+        ("Ko Samui", "Koh Samui", 9.50, 100.00, Some(228.7)),
+        ("Boracay", "Boracay", 11.97, 121.92, Some(10.3)),
+        ("Lantau Island", "Lantau Island", 22.26, 113.94, Some(147.2)),
+        ("Lantau", "Lantau Island", 22.26, 113.94, Some(147.2)),
+        ("Tresco", "Tresco", 49.95, -6.33, Some(3.0)),
+        (
+            "Ilha de Moçambique",
+            "Ilha de Moçambique",
+            -15.03,
+            40.73,
+            None,
+        ),
+        (
+            "Mozambique Island",
+            "Ilha de Moçambique",
+            -15.03,
+            40.73,
+            None,
+        ),
+        ("Poveglia", "Poveglia", 45.38, 12.33, None),
+    ] {
+        let p = g.locate(q).unwrap_or_else(|e| panic!("{q}: {e}"));
+        assert_eq!(p.name, name, "{q}");
+        let d = haversine(lat, lon, p.latitude_deg, p.longitude_deg);
+        assert!(d < 2_500.0, "{q}: {d:.0} m from {lat}, {lon}");
+        if let Some(a) = area_km2 {
+            let got = p.area_m2.expect("a GSHHG area") / 1e6;
+            assert!(
+                got > a / 1.5 && got < a * 1.5,
+                "{q}: {got:.1} km², not about {a}"
+            );
+        }
+    }
 }
