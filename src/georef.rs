@@ -452,12 +452,29 @@ pub fn georeference_with_views(
         )
     });
     let island = m.aligned_cloud.select(&island_flags);
-    let (island, outliers) = match &cfg.outliers {
+    // Each island point's share of the frames seeing it that vote it island: the orthophoto
+    // takes its colours from the well-voted points only.
+    let shares: Vec<f32> = island_flags
+        .iter()
+        .zip(m.counts.votes.iter().zip(&m.counts.visible))
+        .filter(|(f, _)| **f)
+        .map(|(_, (&v, &s))| f32::from(v) / f32::from(s.max(1)))
+        .collect();
+    let (island, shares, outliers) = match &cfg.outliers {
         Some(oc) => {
             let (keep, stats) = find_outliers(&island.positions, oc);
-            (island.select(&keep), Some((oc.clone(), stats)))
+            let shares = shares
+                .iter()
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(s, _)| *s);
+            (
+                island.select(&keep),
+                shares.collect(),
+                Some((oc.clone(), stats)),
+            )
         }
-        None => (island, None),
+        None => (island, shares, None),
     };
     clock.lap("outliers");
     let cell = cfg
@@ -468,6 +485,7 @@ pub fn georeference_with_views(
     let input = RasterInput {
         points_enu: &island.positions,
         colors: island.colors.as_deref(),
+        vote_shares: (shares.len() == island.positions.len()).then_some(shares.as_slice()),
         frame: &frame,
         coastline_enu: &coastline_enu,
         height_datum_m: sea_level.height_m,

@@ -5,6 +5,8 @@
 mod common;
 #[path = "products/copc.rs"]
 mod copc;
+#[path = "products/heights.rs"]
+mod heights;
 #[path = "products/leaks.rs"]
 mod leaks;
 #[path = "products/qgis.rs"]
@@ -241,7 +243,12 @@ fn gdal_reads_the_rasters_on_the_right_utm_grid() {
     let (_, out) = clean_run();
     let report = read_json(&out.join("report.json"));
     let products = &report["products"];
-    for name in ["heightmap.tif", "footprint.tif", "orthophoto.tif"] {
+    for name in [
+        "heightmap.tif",
+        "heightmap_raw.tif",
+        "footprint.tif",
+        "orthophoto.tif",
+    ] {
         let path = out.join(name);
         let Some(text) = gdal("gdalinfo", &["-json", path.to_str().unwrap()]) else {
             return;
@@ -295,7 +302,7 @@ fn gdal_reads_the_rasters_on_the_right_utm_grid() {
         let wkt = compound["coordinateSystem"]["wkt"]
             .as_str()
             .unwrap_or_default();
-        if name == "heightmap.tif" {
+        if name.starts_with("heightmap") {
             assert!(
                 wkt.starts_with("COMPOUNDCRS[\"WGS 84 / UTM zone 18N + EGM96 height\"")
                     && wkt.contains("VERTCRS[\"EGM96 height\"")
@@ -309,12 +316,20 @@ fn gdal_reads_the_rasters_on_the_right_utm_grid() {
             );
         }
         match name {
-            "heightmap.tif" => {
+            "heightmap.tif" | "heightmap_raw.tif" => {
                 assert_eq!(structure["PREDICTOR"], "3", "floating-point predictor");
                 let band = &bands[0];
                 assert_eq!(band["type"], "Float32");
                 assert_eq!(band["noDataValue"], "NaN");
                 assert_eq!(band["unit"], "m");
+                // Which is which, in the band's description.
+                let d = band["description"].as_str().unwrap();
+                let word = if name == "heightmap.tif" {
+                    "; smoothed within"
+                } else {
+                    "; raw: the median"
+                };
+                assert!(d.contains(word), "{name}: {d}");
             }
             "footprint.tif" => assert_eq!(structure["PREDICTOR"], "2"),
             _ => {
@@ -337,7 +352,12 @@ fn gdal_reads_the_rasters_on_the_right_utm_grid() {
 /// `rio cogeo validate --strict` (warnings are errors) on each GeoTIFF in `dir`; false when
 /// rio-cogeo is not installed (and not required).
 fn cogeo_validates(dir: &Path) -> bool {
-    for name in ["heightmap.tif", "footprint.tif", "orthophoto.tif"] {
+    for name in [
+        "heightmap.tif",
+        "heightmap_raw.tif",
+        "footprint.tif",
+        "orthophoto.tif",
+    ] {
         let path = dir.join(name);
         let args = ["cogeo", "validate", "--strict", path.to_str().unwrap()];
         let Some(text) = external("rio", &args, "PyPI rio-cogeo") else {

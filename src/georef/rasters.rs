@@ -14,12 +14,18 @@
 //!   (spade) of the occupied cells (nearest occupied cell outside their convex hull); cells
 //!   outside the footprint are NaN. With the frame origin at height 0, the ellipsoidal height
 //!   of a point equals its ENU z up to the Earth's curvature (d²/2R, 8 cm at 1 km), and a sea
-//!   level observed as an ENU z near the origin is the right datum.
+//!   level observed as an ENU z near the origin is the right datum. That is the raw height map
+//!   ([`Rasters::height_raw_m`]); [`Rasters::height_m`] is it smoothed within its noise by a
+//!   robust local plane fit over island cells only ([`smooth`]).
 //! - Orthophoto: mean colour of the points in each footprint cell, gaps filled the same way, black
-//!   outside.
+//!   outside. Given the points' island vote shares, only points voted island by at least
+//!   [`RastersConfig::color_min_vote_share`] of the frames seeing them lend their colour: sea
+//!   points thrown over the shore by depth noise (blue speckles) do not, and a cell holding
+//!   only such points takes its colour from its neighbours.
 
 mod fill;
 pub mod footprint;
+pub mod smooth;
 #[cfg(test)]
 mod tests;
 
@@ -30,6 +36,7 @@ use crate::utm::zone_for;
 use geo::{BoundingRect, MapCoords, MultiPolygon};
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use smooth::{smooth_heights, HeightSmoothConfig, HeightSmoothing, SmoothError};
 
 /// Tuning of [`build_rasters`].
 #[derive(Debug, Clone, PartialEq)]
@@ -44,6 +51,14 @@ pub struct RastersConfig {
     pub fill_gaps: bool,
     /// Refuse grids with more cells than this (memory guard: 4 bytes per cell per f32 band).
     pub max_cells: usize,
+    /// Smoothing of the height map within its noise ([`smooth`]); `None` keeps the raw cells
+    /// (then [`Rasters::height_m`] equals [`Rasters::height_raw_m`]).
+    pub smoothing: Option<HeightSmoothConfig>,
+    /// With vote shares ([`RasterInput::vote_shares`]), only points that at least this share of
+    /// the frames seeing them vote island give the orthophoto its colours; a cell without one
+    /// takes its colour from its neighbours (default 0.9: on the Liberty Island sample 87 % of
+    /// the sea-coloured island points are below it, 4.7 % of the others).
+    pub color_min_vote_share: f64,
 }
 
 impl Default for RastersConfig {
@@ -53,6 +68,8 @@ impl Default for RastersConfig {
             crs: None,
             fill_gaps: true,
             max_cells: 200_000_000,
+            smoothing: Some(HeightSmoothConfig::default()),
+            color_min_vote_share: 0.9,
         }
     }
 }
@@ -64,8 +81,14 @@ pub struct Rasters {
     pub crs: Crs,
     /// The grid, easting/northing metres of `crs`.
     pub grid: GridSpec,
-    /// Height above the datum, metres; NaN outside the coastline.
+    /// Height above the datum, metres, smoothed within its noise ([`smooth`]; the raw cells
+    /// when smoothing is off); NaN outside the coastline. `heightmap.tif`.
     pub height_m: Raster<f32>,
+    /// The raw height above the datum, metres: each footprint cell's median point height, gaps
+    /// filled; NaN outside the coastline. `heightmap_raw.tif`.
+    pub height_raw_m: Raster<f32>,
+    /// What the smoothing did (`None`: off).
+    pub smoothing: Option<HeightSmoothing>,
     /// 1 inside the coastline, 0 outside.
     pub footprint: Raster<u8>,
     /// Mean point colour per cell (gaps filled), black outside; `None` when the points had no
@@ -81,6 +104,10 @@ pub struct Rasters {
     pub occupied_cells: usize,
     /// Footprint cells filled by interpolation.
     pub filled_cells: usize,
+    /// Footprint cells holding points whose orthophoto colour comes from their neighbours,
+    /// because none of their points was voted island by enough frames
+    /// ([`RastersConfig::color_min_vote_share`]).
+    pub color_from_neighbours_cells: usize,
 }
 
 /// Why the products could not be built.
@@ -131,6 +158,17 @@ pub enum RastersError {
     /// No point falls inside the coastline.
     #[error("no island point falls inside the coastline; check both are in the same ENU frame")]
     NoPointsInside,
+    /// Vote shares and points differ in number.
+    #[error("{shares} vote shares for {points} points; pass one share per point or none")]
+    VoteShareCount {
+        /// Points.
+        points: usize,
+        /// Vote shares.
+        shares: usize,
+    },
+    /// The height map could not be smoothed.
+    #[error("smoothing the height map")]
+    Smooth(#[from] SmoothError),
 }
 
 /// Builds the projected products from island points and the coastline, both in the ENU metres of
@@ -160,6 +198,7 @@ pub fn build_rasters(
     let input = RasterInput {
         points_enu,
         colors,
+        vote_shares: None,
         frame,
         coastline_enu,
         height_datum_m,
@@ -175,6 +214,9 @@ pub struct RasterInput<'a> {
     pub points_enu: &'a [[f32; 3]],
     /// One colour a point, or none.
     pub colors: Option<&'a [[u8; 3]]>,
+    /// One island vote share a point (the share of the frames seeing it whose masks call it
+    /// island, 0 to 1), or none: then every point's colour counts.
+    pub vote_shares: Option<&'a [f32]>,
     /// The local frame of the points and the coastline.
     pub frame: &'a LocalFrame,
     /// The coastline, ENU metres of `frame`.
@@ -195,7 +237,7 @@ pub struct RasterInput<'a> {
 /// // A 10 m square island (ENU metres) and 400 points on it, 2 m above the datum.
 /// let coast = MultiPolygon(vec![polygon![(x: -5.0, y: -5.0), (x: 5.0, y: -5.0), (x: 5.0, y: 5.0), (x: -5.0, y: 5.0)]]);
 /// let pts: Vec<[f32; 3]> = (0..400).map(|i| [(i % 20) as f32 * 0.5 - 4.75, (i / 20) as f32 * 0.5 - 4.75, 2.0]).collect();
-/// let input = RasterInput { points_enu: &pts, colors: None, frame: &frame, coastline_enu: &coast, height_datum_m: 0.0 };
+/// let input = RasterInput { points_enu: &pts, colors: None, vote_shares: None, frame: &frame, coastline_enu: &coast, height_datum_m: 0.0 };
 /// let (p, inside) = build_rasters_beside(&input, &RastersConfig::default(), |xy, footprint| {
 ///     // Points in UTM zone 18N metres that fall in a footprint cell.
 ///     xy.iter().filter(|q| footprint.spec.cell_of(q[0], q[1]).and_then(|(c, r)| footprint.get(c, r)) == Some(&1)).count()
@@ -215,6 +257,7 @@ where
     let RasterInput {
         points_enu,
         colors,
+        vote_shares,
         frame,
         coastline_enu,
         height_datum_m,
@@ -228,6 +271,14 @@ where
             return Err(RastersError::ColorCount {
                 points: points_enu.len(),
                 colors: c.len(),
+            });
+        }
+    }
+    if let Some(v) = vote_shares {
+        if v.len() != points_enu.len() {
+            return Err(RastersError::VoteShareCount {
+                points: points_enu.len(),
+                shares: v.len(),
             });
         }
     }
@@ -270,22 +321,45 @@ where
         })
         .collect::<Result<_, RastersError>>()?;
     let footprint = footprint::rasterize(&coast_xy, grid);
+    let cell_input = CellInput {
+        points_xy: &points_xy,
+        colors,
+        vote_shares,
+        footprint: &footprint,
+        fill_gaps: cfg.fill_gaps,
+        min_share: cfg.color_min_vote_share,
+    };
     let (cells, beside) = rayon::join(
-        || cell_values(grid, &points_xy, colors, &footprint, cfg.fill_gaps),
+        || {
+            let cells = cell_values(grid, &cell_input)?;
+            let smoothed = cfg
+                .smoothing
+                .as_ref()
+                .map(|sc| smooth_heights(&cells.height_m, Some(&cells.measured), sc))
+                .transpose()?;
+            Ok::<_, RastersError>((cells, smoothed))
+        },
         || beside(&points_xy, &footprint),
     );
-    let cells = cells?;
+    let (cells, smoothed) = cells?;
+    let (height_m, smoothing) = match smoothed {
+        Some(s) => (s.height_m, Some(s.summary)),
+        None => (cells.height_m.clone(), None),
+    };
     Ok((
         Rasters {
             crs,
             grid,
             coastline_xy: coast_xy,
-            height_m: cells.height_m,
+            height_m,
+            height_raw_m: cells.height_m,
+            smoothing,
             footprint,
             ortho_rgb: cells.ortho_rgb,
             points_xy,
             occupied_cells: cells.occupied,
             filled_cells: cells.filled,
+            color_from_neighbours_cells: cells.color_from_neighbours,
         },
         beside,
     ))
@@ -293,21 +367,40 @@ where
 
 /// The height and colour rasters of [`build_rasters`] and their cell counts.
 struct CellValues {
+    /// Raw heights: each cell's median, gaps filled.
     height_m: Raster<f32>,
+    /// Cells holding points (the ones whose differences measure the noise).
+    measured: Vec<bool>,
     ortho_rgb: Option<Raster<[u8; 3]>>,
     occupied: usize,
     filled: usize,
+    color_from_neighbours: usize,
+}
+
+/// What [`cell_values`] works from besides the grid: the projected points, their colours and
+/// island vote shares, the footprint and the settings.
+struct CellInput<'a> {
+    points_xy: &'a [[f64; 3]],
+    colors: Option<&'a [[u8; 3]]>,
+    vote_shares: Option<&'a [f32]>,
+    footprint: &'a Raster<u8>,
+    fill_gaps: bool,
+    min_share: f64,
 }
 
 /// Each footprint cell's median height and mean colour of `points_xy` (projected, heights above
-/// the datum), gaps filled when `fill_gaps`.
-fn cell_values(
-    grid: GridSpec,
-    points_xy: &[[f64; 3]],
-    colors: Option<&[[u8; 3]]>,
-    footprint: &Raster<u8>,
-    fill_gaps: bool,
-) -> Result<CellValues, RastersError> {
+/// the datum), gaps filled when `fill_gaps`; with vote shares, a cell's colour is the mean of
+/// its points voted island by at least `min_share` of the frames that see them, and a cell
+/// without such a point takes its colour from its neighbours like a gap.
+fn cell_values(grid: GridSpec, input: &CellInput<'_>) -> Result<CellValues, RastersError> {
+    let CellInput {
+        points_xy,
+        colors,
+        vote_shares,
+        footprint,
+        fill_gaps,
+        min_share,
+    } = *input;
     // Counting sort of the points inside the footprint by cell, heights and colours alongside
     // (the cell of a point is worked out twice rather than stored: no array a point).
     let inside_cell = |p: &[f64; 3]| {
@@ -325,6 +418,10 @@ fn cell_values(
     let inside = start[grid.len()];
     let mut z_sorted = vec![0.0f64; inside];
     let mut c_sorted = colors.map(|_| vec![[0u8; 3]; inside]);
+    // Whether each point's colour counts (voted island by enough of the frames).
+    let voted =
+        |k: usize| vote_shares.is_none_or(|v| v.get(k).is_some_and(|s| f64::from(*s) >= min_share));
+    let mut v_sorted = vote_shares.map(|_| vec![false; inside]);
     // `start[i]` is cell i's write cursor; once filled it is where cell i ends, which is
     // where cell i + 1 begins.
     for (k, p) in points_xy.iter().enumerate() {
@@ -334,6 +431,9 @@ fn cell_values(
         if let (Some(sorted), Some(c)) = (c_sorted.as_mut(), colors.and_then(|c| c.get(k))) {
             sorted[at] = *c;
         }
+        if let Some(v) = v_sorted.as_mut() {
+            v[at] = voted(k);
+        }
         start[i] += 1;
     }
     let cell_range = |i: usize| if i == 0 { 0 } else { start[i - 1] }..start[i];
@@ -341,6 +441,8 @@ fn cell_values(
     let mut height = Raster::filled(grid, f32::NAN);
     let mut ortho = c_sorted.as_ref().map(|_| Raster::filled(grid, [0u8; 3]));
     let mut known: Vec<(usize, f64, [f64; 3])> = Vec::new();
+    // Occupied cells without a voted colour (known for their height only).
+    let mut colorless: Vec<usize> = Vec::new();
     let mut gaps: Vec<usize> = Vec::new();
     for i in 0..grid.len() {
         if footprint.data[i] != 1 {
@@ -357,14 +459,22 @@ fn cell_values(
         height.data[i] = h as f32;
         let mut c = [0.0; 3];
         if let (Some(sorted), Some(o)) = (c_sorted.as_ref(), ortho.as_mut()) {
-            let mut sum = [0u64; 3];
-            for rgb in &sorted[range] {
-                for ch in 0..3 {
-                    sum[ch] += u64::from(rgb[ch]);
+            let all = mean_color(sorted[range.clone()].iter());
+            let chosen = match &v_sorted {
+                None => Some(all),
+                Some(v) => {
+                    let picked = sorted[range.clone()]
+                        .iter()
+                        .zip(&v[range])
+                        .filter(|(_, ok)| **ok)
+                        .map(|(c, _)| c);
+                    let n_voted = picked.clone().count();
+                    (n_voted > 0).then(|| mean_color(picked))
                 }
-            }
-            for ch in 0..3 {
-                c[ch] = sum[ch] as f64 / n as f64;
+            };
+            c = chosen.unwrap_or(all);
+            if chosen.is_none() {
+                colorless.push(i);
             }
             o.data[i] = c.map(to_u8);
         }
@@ -373,24 +483,70 @@ fn cell_values(
     if known.is_empty() {
         return Err(RastersError::NoPointsInside);
     }
+    let mut measured = vec![false; grid.len()];
+    for &(i, _, _) in &known {
+        measured[i] = true;
+    }
     let mut filled_cells = 0;
+    // Cells whose colour is taken from their neighbours' (voted) colours.
+    let mut color_from_neighbours = 0;
+    let colors_apart = !colorless.is_empty() && colorless.len() < known.len() && fill_gaps;
     if fill_gaps && !gaps.is_empty() {
         if let Some(values) = fill::natural_neighbour(grid, &known, &gaps) {
             for (&i, (h, c)) in gaps.iter().zip(values) {
                 height.data[i] = h as f32;
-                if let Some(o) = ortho.as_mut() {
+                if let (Some(o), false) = (ortho.as_mut(), colors_apart) {
                     o.data[i] = c.map(to_u8);
                 }
                 filled_cells += 1;
             }
         }
     }
+    if let (Some(o), true) = (ortho.as_mut(), colors_apart) {
+        // The colours again, from the cells with a voted colour only: the gaps and the cells
+        // whose points were all too weakly voted island (sea colours along the shore).
+        let is_colorless = {
+            let mut f = vec![false; grid.len()];
+            for &i in &colorless {
+                f[i] = true;
+            }
+            f
+        };
+        let with_color: Vec<(usize, f64, [f64; 3])> = known
+            .iter()
+            .copied()
+            .filter(|k| !is_colorless[k.0])
+            .collect();
+        let mut targets: Vec<usize> = colorless.clone();
+        targets.extend(gaps.iter().copied().filter(|&i| height.data[i].is_finite()));
+        targets.sort_unstable();
+        if let Some(values) = fill::natural_neighbour(grid, &with_color, &targets) {
+            for (&i, (_, c)) in targets.iter().zip(values) {
+                o.data[i] = c.map(to_u8);
+            }
+            color_from_neighbours = colorless.len();
+        }
+    }
     Ok(CellValues {
         height_m: height,
+        measured,
         ortho_rgb: ortho,
         occupied: known.len(),
         filled: filled_cells,
+        color_from_neighbours,
     })
+}
+
+/// The mean of some colours, per channel (0 for none).
+fn mean_color<'a>(colors: impl Iterator<Item = &'a [u8; 3]>) -> [f64; 3] {
+    let (mut sum, mut n) = ([0u64; 3], 0u64);
+    for rgb in colors {
+        for ch in 0..3 {
+            sum[ch] += u64::from(rgb[ch]);
+        }
+        n += 1;
+    }
+    sum.map(|v| if n == 0 { 0.0 } else { v as f64 / n as f64 })
 }
 
 /// The grid aligned to whole multiples of `s` covering the bounding box plus one cell.

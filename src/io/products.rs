@@ -20,10 +20,7 @@ use crate::io::las::{
 };
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::preview::{heightmap_png, rgba_png, PreviewError};
-use crate::io::qgis::{
-    coastline_qml, footprint_qml, heightmap_qml, orthophoto_qml, rgb_stretch, write_project,
-    ProjectLayer, QgisError, QgisProject, Style,
-};
+use crate::io::qgis::QgisError;
 use crate::io::report::ATOLL_VERSION;
 use crate::io::stac::{
     rfc3339_utc, self_link, sha256, write_stac_item, RasterBand, StacAsset, StacItem,
@@ -31,13 +28,17 @@ use crate::io::stac::{
 use crate::io::world_file::{write_pam_srs, write_world_file};
 use crate::measure::Measurement;
 use geo::CoordsIter;
+use project::write_qgis;
+
+mod project;
 
 /// The product files, in the order they are written (`orthophoto.tif` and `orthophoto.qml` only
 /// when the cloud has colours, `island.copc.laz` only with points: see [`product_files`]);
 /// `stac.json` is written last, after `report.json`.
-pub const PRODUCT_FILES: [&str; 16] = [
+pub const PRODUCT_FILES: [&str; 17] = [
     "coastline.geojson",
     "heightmap.tif",
+    "heightmap_raw.tif",
     "footprint.tif",
     "orthophoto.tif",
     "heightmap.png",
@@ -108,7 +109,17 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
         ),
         "heightmap.tif" => (
             "heightmap",
-            "Heights above the sea level of atoll:height_datum, metres (COG)",
+            "Heights above the sea level of atoll:height_datum, metres, smoothed within their \
+             noise (atoll:height_smoothing; the raw cells are heightmap_raw) (COG)",
+            COG_TYPE,
+            &["data"],
+            projected,
+            true,
+        ),
+        "heightmap_raw.tif" => (
+            "heightmap_raw",
+            "Raw heights above the sea level of atoll:height_datum, metres: the median of the \
+             points in each cell, gaps interpolated, not smoothed (COG)",
             COG_TYPE,
             &["data"],
             projected,
@@ -310,7 +321,9 @@ fn raster_bands(file: &str) -> Vec<RasterBand> {
         unit: unit.map(str::to_string),
     };
     match file {
-        "heightmap.tif" => vec![band("float32", Some(f64::NAN), Some("m"))],
+        "heightmap.tif" | "heightmap_raw.tif" => {
+            vec![band("float32", Some(f64::NAN), Some("m"))]
+        }
         "footprint.tif" => vec![band("uint8", None, None)],
         "orthophoto.tif" => vec![band("uint8", None, None); 4],
         _ => Vec::new(),
@@ -376,6 +389,10 @@ pub fn write_stac(
         (
             "atoll:height_display_range_m",
             serde_json::json!(p.height_display_range_m()),
+        ),
+        (
+            "atoll:height_smoothing",
+            serde_json::json!(p.rasters.smoothing),
         ),
     ];
     for (k, v) in props {
@@ -488,6 +505,7 @@ pub fn write_products(
     );
     let encoded = rasters?;
     written.put(output, p, "heightmap.tif", &encoded.heights_tif)?;
+    written.put(output, p, "heightmap_raw.tif", &encoded.heights_raw_tif)?;
     written.put(output, p, "footprint.tif", &encoded.footprint_tif)?;
     if let Some(tif) = &encoded.ortho_tif {
         written.put(output, p, "orthophoto.tif", tif)?;
@@ -574,6 +592,7 @@ pub fn write_products(
 /// The raster products and their previews, encoded.
 struct EncodedRasters {
     heights_tif: Vec<u8>,
+    heights_raw_tif: Vec<u8>,
     footprint_tif: Vec<u8>,
     /// `orthophoto.tif` and its PNG preview, when the cloud has colours.
     ortho_tif: Option<Vec<u8>>,
@@ -592,18 +611,35 @@ fn encode_rasters(p: &Products, range_m: [f64; 2]) -> Result<EncodedRasters, Wri
     let preview = |file: &'static str| move |source| WriteProductsError::Preview { file, source };
     let (tiffs, previews) = rayon::join(
         || {
-            let words = [height_words(p.sea_level.height_m)];
-            let words: [&str; 1] = [words[0].as_str()];
+            let datum = height_words(p.sea_level.height_m);
             // EGM96 height (EPSG:5773) at the GES datum, else the water level it lies above.
             let vertical = if p.sea_level.height_m == 0.0 {
                 Vertical::Epsg(5773)
             } else {
-                Vertical::UserDefined(words[0])
+                Vertical::UserDefined(&datum)
             };
+            let smoothed = match &r.smoothing {
+                Some(s) => format!(
+                    "{datum}; smoothed within the cells' noise ({:.2} m): robust local plane \
+                     fit over island cells, no cell moved more than {:.2} m; the raw cells are \
+                     in heightmap_raw.tif",
+                    s.noise_m, s.max_change_m
+                ),
+                None => format!("{datum}; not smoothed"),
+            };
+            let raw = format!(
+                "{datum}; raw: the median of the points in each cell, gaps interpolated, not \
+                 smoothed"
+            );
+            let (smoothed, raw) = ([smoothed.as_str()], [raw.as_str()]);
             let heights = GeoRaster::heights(&r.height_m, epsg)
-                .described(&words)
+                .described(&smoothed)
                 .with_vertical(vertical);
             let heights_tif = tiff("heightmap.tif", heights)?;
+            let heights_raw = GeoRaster::heights(&r.height_raw_m, epsg)
+                .described(&raw)
+                .with_vertical(vertical);
+            let heights_raw_tif = tiff("heightmap_raw.tif", heights_raw)?;
             let footprint = GeoRaster::mask(&r.footprint, epsg)
                 .described(&["island footprint (1 inside the coastline, 0 outside)"]);
             let footprint_tif = tiff("footprint.tif", footprint)?;
@@ -613,7 +649,7 @@ fn encode_rasters(p: &Products, range_m: [f64; 2]) -> Result<EncodedRasters, Wri
                 .as_ref()
                 .map(|rgb| tiff("orthophoto.tif", GeoRaster::rgba(rgb, &r.footprint, epsg)))
                 .transpose()?;
-            Ok::<_, WriteProductsError>((heights_tif, footprint_tif, ortho_tif))
+            Ok::<_, WriteProductsError>((heights_tif, heights_raw_tif, footprint_tif, ortho_tif))
         },
         || {
             let ortho_png = r
@@ -625,10 +661,11 @@ fn encode_rasters(p: &Products, range_m: [f64; 2]) -> Result<EncodedRasters, Wri
             (ortho_png, height_png)
         },
     );
-    let (heights_tif, footprint_tif, ortho_tif) = tiffs?;
+    let (heights_tif, heights_raw_tif, footprint_tif, ortho_tif) = tiffs?;
     let (ortho_png, height_png) = previews;
     Ok(EncodedRasters {
         heights_tif,
+        heights_raw_tif,
         footprint_tif,
         ortho_tif,
         ortho_png: ortho_png?,
@@ -678,114 +715,4 @@ fn las_meta(p: &Products) -> LasMeta {
         }),
         creation_date: CreationDate::today(),
     }
-}
-
-/// The orthophoto's stretch: the bands' 2nd to 98th percentile inside the island.
-fn ortho_stretch(p: &Products) -> Option<[[u8; 3]; 2]> {
-    let rgb = p.rasters.ortho_rgb.as_ref()?;
-    let inside = &p.rasters.footprint.data;
-    rgb_stretch(
-        rgb.data
-            .iter()
-            .zip(inside)
-            .filter(|(_, &f)| f == 1)
-            .map(|(c, _)| *c),
-    )
-    .or(Some([[0; 3], [255; 3]]))
-}
-
-/// The QGIS styles beside the layers and `atoll.qgs`, which opens on the orthophoto under the
-/// coastline, the height map (half transparent above the orthophoto) and the footprint off (the
-/// LAZ cloud is left out: QGIS reads it only where it was built with PDAL).
-fn write_qgis(
-    output: &mut StagedOutput,
-    written: &mut WrittenProducts,
-    p: &Products,
-    meta: &ProductsMeta,
-    range_m: [f64; 2],
-    extent_m: [f64; 4],
-) -> Result<(), WriteProductsError> {
-    let epsg = p.epsg();
-    let name = &meta.island_name;
-    let stretch = ortho_stretch(p);
-    written.put(output, p, "coastline.qml", coastline_qml().as_bytes())?;
-    written.put(
-        output,
-        p,
-        "heightmap.qml",
-        heightmap_qml(range_m).as_bytes(),
-    )?;
-    if let Some(s) = stretch {
-        written.put(output, p, "orthophoto.qml", orthophoto_qml(s).as_bytes())?;
-    }
-    written.put(output, p, "footprint.qml", footprint_qml().as_bytes())?;
-    let source = format!(
-        "Source: atoll {ATOLL_VERSION}, measured from the Google Earth Studio scene {}.",
-        meta.source_scene
-    );
-    let crs = format!("EPSG:{epsg} ({})", p.crs().name());
-    let legend = legend_text(range_m, p.sea_level.height_m);
-    let mut layers =
-        vec![
-            ProjectLayer::vector("coastline", "coastline.geojson", 4326, Style::Outline)
-                .in_group("Island")
-                .described(&format!(
-        "The coastline of {name}: one polygon per island, holes kept; WGS 84 longitude and \
-         latitude (CRS84, degrees); attributes: area_m2 (m²), coastline_length_m (m, at ruler_m), \
-         geodesic_area_m2 (m²), geodesic_perimeter_m (m). {source}"
-    )),
-        ];
-    layers.push(
-        ProjectLayer::raster("heightmap", "heightmap.tif", epsg, Style::Heights(range_m))
-            .titled(&legend)
-            .with_opacity(0.5)
-            .hidden()
-            .in_group("Rasters")
-            .described(&format!(
-                "Heights in metres (float32, NaN outside the island): {}; vertical CRS {}; \
-                 horizontal CRS {crs}. Drawn in viridis \
-                 from {:.2} to {:.2} m (the 2nd to 98th percentile of the cells), half \
-                 transparent over the orthophoto when ticked. {source}",
-                height_words(p.sea_level.height_m),
-                if p.sea_level.height_m == 0.0 {
-                    "EGM96 height (EPSG:5773)"
-                } else {
-                    "user-defined (the water level)"
-                },
-                range_m[0],
-                range_m[1]
-            )),
-    );
-    if let Some([min, max]) = stretch {
-        layers.push(
-            ProjectLayer::raster("orthophoto", "orthophoto.tif", epsg, Style::Rgb { min, max })
-                .in_group("Rasters")
-                .described(&format!(
-                    "Orthophoto: red, green, blue (uint8) from the mean colour of the points in each \
-                     cell, band 4 alpha, transparent outside the coastline; {crs}. Red, \
-                     green and blue stretched alike from {} to {} (the bands' 2nd to 98th percentile inside the \
-                     island). {source}",
-                    min[0], max[0]
-                )),
-        );
-    }
-    layers.push(
-        ProjectLayer::raster("footprint", "footprint.tif", epsg, Style::Footprint)
-            .in_group("Rasters")
-            .hidden()
-            .described(&format!(
-                "Island footprint (uint8): 1 inside the coastline, 0 outside; {crs}. {source}"
-            )),
-    );
-    let project = QgisProject {
-        title: format!("atoll: {name}"),
-        epsg,
-        extent_m,
-        layers,
-        layout_title: Some(format!("{name}, measured by atoll {ATOLL_VERSION}")),
-    };
-    let mut xml = Vec::new();
-    write_project(&mut xml, &project).map_err(WriteProductsError::Qgis)?;
-    written.put(output, p, "atoll.qgs", &xml)?;
-    Ok(())
 }

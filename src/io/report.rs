@@ -217,6 +217,11 @@ pub struct ProductsReport {
     pub cells_occupied: usize,
     /// Island cells filled by natural-neighbour interpolation.
     pub cells_filled: usize,
+    /// Island cells holding points whose orthophoto colour comes from their neighbours (none of
+    /// their points voted island by enough of the frames that see it).
+    pub cells_color_from_neighbours: usize,
+    /// The smoothing of `heightmap.tif` (the raw cells are `heightmap_raw.tif`; `None`: off).
+    pub height_smoothing: Option<crate::georef::rasters::smooth::HeightSmoothing>,
     /// Floaters and isolated points removed from the island points before the rasters and
     /// `island.laz` (`None`: removal off).
     pub outliers: Option<OutliersReport>,
@@ -262,6 +267,8 @@ impl ProductsReport {
             height_display_range_m: p.height_display_range_m(),
             cells_occupied: p.rasters.occupied_cells,
             cells_filled: p.rasters.filled_cells,
+            cells_color_from_neighbours: p.rasters.color_from_neighbours_cells,
+            height_smoothing: p.rasters.smoothing,
             outliers: p.outliers.as_ref().map(|(cfg, stats)| OutliersReport {
                 method: "statistical: mean distance to the nearest neighbours over the median + \
                          max_deviations × 1.4826 MAD (and over three times the median)"
