@@ -263,9 +263,9 @@ fn coordinates_find_the_polygon_under_or_nearest_the_point() {
 /// Lines in GeoNames' dump format (19 tab-separated columns; the geonameids are illustrative,
 /// the coordinates approximate): three islands the embedded list lacks, and a town.
 const GEONAMES_LINES: [&str; 4] = [
-    "9000001\tMykonos\tMykonos\tMikonos,Mýkonos,Μύκονος\t37.4467\t25.3289\tT\tISL\tGR\t\tESYE42\t\t\t\t10134\t\t150\tEurope/Athens\t2022-01-01",
-    "9000002\tKo Samui\tKo Samui\tKoh Samui,Ko Samui Island,เกาะสมุย\t9.5120\t100.0136\tT\tISL\tTH\t\t67\t\t\t\t62000\t\t50\tAsia/Bangkok\t2022-01-01",
-    "9000003\tIsola di Poveglia\tIsola di Poveglia\tPoveglia\t45.3818\t12.3310\tT\tISL\tIT\t\t20\tVE\t\t\t0\t\t1\tEurope/Rome\t2022-01-01",
+    "9000001\tDelos\tDelos\tDilos,Dhílos,Δήλος\t37.3960\t25.2686\tT\tISL\tGR\t\tESYE42\t\t\t\t14\t\t50\tEurope/Athens\t2022-01-01",
+    "9000002\tKo Tao\tKo Tao\tKoh Tao,Ko Tao Island,เกาะเต่า\t10.0956\t99.8404\tT\tISL\tTH\t\t67\t\t\t\t2000\t\t50\tAsia/Bangkok\t2022-01-01",
+    "9000003\tIsola di San Michele\tIsola di San Michele\tSan Michele\t45.4476\t12.3464\tT\tISL\tIT\t\t20\tVE\t\t\t0\t\t1\tEurope/Rome\t2022-01-01",
     "9000004\tMykonos Town\tMykonos Town\tChora\t37.4450\t25.3280\tP\tPPL\tGR\t\tESYE42\t\t\t\t4000\t\t20\tEurope/Athens\t2022-01-01",
 ];
 
@@ -276,12 +276,12 @@ fn a_geonames_dump_adds_islands_the_embedded_list_lacks() {
     std::fs::write(&dump, GEONAMES_LINES.join("\n") + "\n").unwrap();
     let gz = dump.to_str().unwrap();
     // Not in the embedded gazetteer...
-    assert_eq!(h.atoll(["locate", "Poveglia"]).code(), 1);
+    assert_eq!(h.atoll(["locate", "San Michele"]).code(), 1);
     // ...found by an alternate name, case and accents ignored.
     for (query, lat, lon) in [
-        ("poveglia", 45.3818, 12.3310),
-        ("MYKONOS", 37.4467, 25.3289),
-        ("Koh Samui", 9.5120, 100.0136),
+        ("san michele", 45.4476, 12.3464),
+        ("DHILOS", 37.3960, 25.2686),
+        ("Koh Tao", 10.0956, 99.8404),
     ] {
         let run = h
             .atoll(["locate", query, "--gazetteer", gz, "--json"])
@@ -315,7 +315,12 @@ fn a_geonames_dump_adds_islands_the_embedded_list_lacks() {
     let mut lines = GEONAMES_LINES.map(String::from).to_vec();
     lines.insert(2, "9000009\tBroken\tonly five\tcolumns\t1.0".to_string());
     std::fs::write(&bad, lines.join("\n") + "\n").unwrap();
-    let run = h.atoll(["locate", "Poveglia", "--gazetteer", bad.to_str().unwrap()]);
+    let run = h.atoll([
+        "locate",
+        "San Michele",
+        "--gazetteer",
+        bad.to_str().unwrap(),
+    ]);
     assert_eq!(run.code(), 1);
     let err = run.stderr();
     assert!(
