@@ -19,6 +19,7 @@
 
 pub mod classify;
 pub mod evidence;
+pub mod headline;
 pub mod parts;
 pub mod rasters;
 pub mod sea;
@@ -48,6 +49,7 @@ use crate::shore::{
 use classify::{classify_points, ClassifyConfig, PointClass};
 use geo::orient::{Direction, Orient};
 use geo::{GeodesicArea, Polygon};
+use headline::Headline;
 use rasters::{build_rasters_beside, RasterInput, Rasters, RastersConfig, RastersError};
 
 /// Tuning of [`georeference`].
@@ -218,28 +220,9 @@ pub struct Products {
     pub shore: Option<ShoreReport>,
     /// The interval of the refined coastline's area, the headline when the shore was refined.
     pub shore_interval: Option<ShoreInterval>,
-}
-
-impl Products {
-    /// The headline area, m² (planar, local ENU): the coastline's own area when the shore was
-    /// refined by the masks, `None` otherwise (the points' estimate stands).
-    pub fn shore_area_m2(&self) -> Option<f64> {
-        self.shore_interval.map(|_| self.coastline.area_m2())
-    }
-
-    /// The headline area of `m` georeferenced here, m²: [`Products::shore_area_m2`], else the
-    /// points' estimate.
-    pub fn headline_area_m2(&self, m: &Measurement) -> f64 {
-        self.shore_area_m2().unwrap_or(m.robust.area_m2)
-    }
-
-    /// The interval of [`Products::headline_area_m2`], m², and its confidence.
-    pub fn headline_interval_m2(&self, m: &Measurement) -> ([f64; 2], f64) {
-        self.shore_interval
-            .map_or((m.interval.interval_m2, m.interval.confidence), |i| {
-                (i.interval_m2, i.confidence)
-            })
-    }
+    /// The headline area every product states: the refined coastline's when the shore was
+    /// refined, else the points' estimate.
+    pub headline: Headline,
 }
 
 impl Products {
@@ -548,6 +531,7 @@ pub fn georeference_with_views(
         })
         .collect();
     clock.lap("outlines");
+    let coastline_area_m2 = coastline.area_m2();
     Ok(Products {
         frame,
         geodesic_area_m2: islands.iter().map(|i| i.geodesic_area_m2).sum(),
@@ -564,6 +548,11 @@ pub fn georeference_with_views(
         outliers,
         point_classes,
         shore,
+        headline: Headline::from_parts(
+            m.robust.area_m2,
+            (m.interval.interval_m2, m.interval.confidence),
+            shore_interval.as_ref().map(|i| (coastline_area_m2, i)),
+        ),
         shore_interval,
     })
 }

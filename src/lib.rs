@@ -12,6 +12,13 @@
 //! Pure computation ([`geodesy`], [`align`], [`vote`], [`area`]) knows nothing of files;
 //! [`io`] reads and writes the formats; the binary is glue.
 
+/// atoll's version, as every product and report states it (the crate's version).
+///
+/// ```
+/// assert_eq!(atoll::ATOLL_VERSION, env!("CARGO_PKG_VERSION"));
+/// ```
+pub const ATOLL_VERSION: &str = env!("CARGO_PKG_VERSION");
+
 pub mod align;
 pub mod area;
 pub mod atlas;

@@ -350,12 +350,17 @@ fn write_outputs(
         }
         None => None,
     };
+    // report.json lists the staged set itself (stac.json is staged after it).
+    let files: Option<Vec<String>> = products.as_ref().map(|(_, written)| {
+        let files = written.files().chain(["stac.json"]);
+        files.map(String::from).collect()
+    });
     let report = Report::new(
         m,
         ReportParts {
             vote: &run.config.measure.vote,
             outline: Some(p),
-            products: products.is_some().then_some(p),
+            products: files.as_deref().map(|files| (p, files)),
             timings: RunTimings {
                 read_s: run.read_s,
                 products_s,
@@ -373,7 +378,7 @@ fn write_outputs(
     })?;
     if let Some((meta, mut written)) = products {
         written.record(p, "report.json", &report_json);
-        write_stac(output, m, p, &meta, &written)?;
+        write_stac(output, p, &meta, &written)?;
     }
     Ok(report)
 }

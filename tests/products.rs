@@ -5,6 +5,8 @@
 mod common;
 #[path = "products/copc.rs"]
 mod copc;
+#[path = "products/files.rs"]
+mod files;
 #[path = "products/heights.rs"]
 mod heights;
 #[path = "products/leaks.rs"]

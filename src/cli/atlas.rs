@@ -132,7 +132,7 @@ pub fn run(args: AtlasArgs, ui: &Ui) -> Result<()> {
     };
     let config = AtlasConfig {
         run: args.options.to_run_config()?,
-        options_key: format!("{} {:?}", atoll::io::report::ATOLL_VERSION, args.options),
+        options_key: format!("{} {:?}", atoll::ATOLL_VERSION, args.options),
         shard,
         jobs: args.jobs,
         resume: args.resume,

@@ -21,52 +21,19 @@ use crate::io::las::{
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::preview::{heightmap_png, rgba_png, PreviewError};
 use crate::io::qgis::QgisError;
-use crate::io::report::ATOLL_VERSION;
 use crate::io::stac::{
     rfc3339_utc, self_link, sha256, write_stac_item, RasterBand, StacAsset, StacItem,
 };
 use crate::io::world_file::{write_pam_srs, write_world_file};
 use crate::measure::Measurement;
+use crate::ATOLL_VERSION;
 use geo::CoordsIter;
 use project::write_qgis;
 
 mod project;
 
-/// The product files, in the order they are written (`orthophoto.tif` and `orthophoto.qml` only
-/// when the cloud has colours, `island.copc.laz` only with points: see [`product_files`]);
-/// `stac.json` is written last, after `report.json`.
-pub const PRODUCT_FILES: [&str; 17] = [
-    "coastline.geojson",
-    "heightmap.tif",
-    "heightmap_raw.tif",
-    "footprint.tif",
-    "orthophoto.tif",
-    "heightmap.png",
-    "heightmap.pgw",
-    "heightmap.png.aux.xml",
-    "island.laz",
-    "island.copc.laz",
-    "report.html",
-    "coastline.qml",
-    "heightmap.qml",
-    "orthophoto.qml",
-    "footprint.qml",
-    "atoll.qgs",
-    "stac.json",
-];
-
 /// Media type of a Cloud Optimized GeoTIFF.
 const COG_TYPE: &str = "image/tiff; application=geotiff; profile=cloud-optimized";
-
-/// The product files written for `p`, in order.
-pub fn product_files(p: &Products) -> Vec<String> {
-    PRODUCT_FILES
-        .iter()
-        .filter(|f| !f.starts_with("orthophoto.") || p.rasters.ortho_rgb.is_some())
-        .filter(|f| **f != "island.copc.laz" || !p.rasters.points_xy.is_empty())
-        .map(|f| f.to_string())
-        .collect()
-}
 
 /// What the product files say of where they come from.
 #[derive(Debug, Clone, PartialEq)]
@@ -249,6 +216,16 @@ fn asset_info(file: &str, epsg: u32) -> AssetInfo {
 }
 
 impl WrittenProducts {
+    /// The files staged so far, in the order they were written.
+    ///
+    /// ```
+    /// let written = atoll::io::products::WrittenProducts::default();
+    /// assert_eq!(written.files().count(), 0);
+    /// ```
+    pub fn files(&self) -> impl Iterator<Item = &str> {
+        self.assets.iter().map(|a| a.file.as_str())
+    }
+
     /// Stages `bytes` as `file` and records it.
     fn put(
         &mut self,
@@ -334,7 +311,6 @@ fn raster_bands(file: &str) -> Vec<RasterBand> {
 /// itself.
 pub fn write_stac(
     output: &mut StagedOutput,
-    m: &Measurement,
     p: &Products,
     meta: &ProductsMeta,
     written: &WrittenProducts,
@@ -364,7 +340,7 @@ pub fn write_stac(
     let props = [
         ("atoll:version", serde_json::json!(ATOLL_VERSION)),
         ("atoll:source_scene", serde_json::json!(meta.source_scene)),
-        ("atoll:area_m2", serde_json::json!(p.headline_area_m2(m))),
+        ("atoll:area_m2", serde_json::json!(p.headline.area_m2)),
         (
             "atoll:geodesic_area_m2",
             serde_json::json!(p.geodesic_area_m2),
@@ -541,9 +517,9 @@ pub fn write_products(
         island_name: name.to_string(),
         source_scene: meta.source_scene.clone(),
         atoll_version: ATOLL_VERSION.to_string(),
-        area_m2: p.headline_area_m2(m),
-        area_interval_m2: Some(p.headline_interval_m2(m).0),
-        area_interval_level: Some(p.headline_interval_m2(m).1),
+        area_m2: p.headline.area_m2,
+        area_interval_m2: Some(p.headline.interval_m2),
+        area_interval_level: Some(p.headline.confidence),
         paper_area_m2: Some(m.paper.area_m2),
         coastline_length_m: Some(coast.headline.length_m),
         coastline_ruler_m: Some(coast.headline.ruler_m),

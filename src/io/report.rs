@@ -5,6 +5,7 @@
 //! caller knows of the inputs and timings. Areas are m² in local ENU (planar, horizontal),
 //! lengths metres.
 
+use crate::georef::headline::Headline;
 use crate::georef::Products;
 use crate::measure::{Measurement, StageTimings};
 use crate::vote::{VoteConfig, VoteRule, ZBufferCell};
@@ -12,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
 
 /// The version of atoll that wrote a report.
-pub const ATOLL_VERSION: &str = env!("CARGO_PKG_VERSION");
+use crate::ATOLL_VERSION;
 
 /// One input file or folder.
 #[derive(Debug, Clone, Serialize)]
@@ -225,7 +226,8 @@ pub struct ProductsReport {
     /// Floaters and isolated points removed from the island points before the rasters and
     /// `island.laz` (`None`: removal off).
     pub outliers: Option<OutliersReport>,
-    /// Product files written beside report.json.
+    /// Product files written beside report.json, in the order they were written: the staged
+    /// set itself, so it names exactly what the folder holds (`stac.json` last).
     pub files: Vec<String>,
 }
 
@@ -249,8 +251,8 @@ pub struct OutliersReport {
 }
 
 impl ProductsReport {
-    /// The report of the georeferenced products.
-    pub fn new(p: &Products) -> ProductsReport {
+    /// The report of the georeferenced products, `files` the files written beside report.json.
+    pub fn new(p: &Products, files: Vec<String>) -> ProductsReport {
         let g = &p.rasters.grid;
         ProductsReport {
             crs: format!("EPSG:{}", p.epsg()),
@@ -280,7 +282,7 @@ impl ProductsReport {
                 median_distance_m: finite_or_zero(stats.median_distance),
                 threshold_m: finite_or_zero(stats.threshold),
             }),
-            files: crate::io::products::product_files(p),
+            files,
         }
     }
 }
@@ -410,15 +412,16 @@ pub struct RunTimings {
 }
 
 /// What a report is assembled from, besides the measurement.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct ReportParts<'a> {
     /// The voting configuration of the headline points.
     pub vote: &'a VoteConfig,
     /// The georeferenced coastline: the headline area when its shore was refined
-    /// ([`Products::shore_area_m2`]), and the `coastline` and `geodesic` sections.
+    /// ([`Products::headline`]), and the `coastline` and `geodesic` sections.
     pub outline: Option<&'a Products>,
-    /// The georeferenced products, when written (the `products` section).
-    pub products: Option<&'a Products>,
+    /// The georeferenced products, when written, with the files staged beside report.json in
+    /// the order they were written (the `products` section).
+    pub products: Option<(&'a Products, &'a [String])>,
     /// The caller's timings.
     pub timings: RunTimings,
 }
@@ -460,6 +463,7 @@ impl Report {
                 .sum::<f64>()
                 / m.frame_stats.len() as f64
         };
+        let headline = outline.map_or_else(|| Headline::of_points(m), |p| p.headline);
         let StageTimings {
             align_s,
             vote_s,
@@ -468,15 +472,10 @@ impl Report {
         Report {
             atoll_version: ATOLL_VERSION,
             name,
-            area_m2: outline.map_or(m.robust.area_m2, |p| p.headline_area_m2(m)),
-            area_method: if outline.and_then(Products::shore_area_m2).is_some() {
-                "shore"
-            } else {
-                "points"
-            },
+            area_m2: headline.area_m2,
+            area_method: headline.method.name(),
             area_points_m2: m.robust.area_m2,
-            area_interval_m2: outline
-                .map_or(m.interval.interval_m2, |p| p.headline_interval_m2(m).0),
+            area_interval_m2: headline.interval_m2,
             shore_interval: outline.and_then(|p| p.shore_interval),
             interval: m.interval,
             drift: m.drift.clone(),
@@ -555,7 +554,7 @@ impl Report {
                 area_m2: p.geodesic_area_m2,
                 perimeter_m: p.geodesic_perimeter_m,
             }),
-            products: products.map(ProductsReport::new),
+            products: products.map(|(p, files)| ProductsReport::new(p, files.to_vec())),
             inference,
         }
     }

@@ -52,7 +52,7 @@ impl Default for AtlasConfig {
     fn default() -> Self {
         AtlasConfig {
             run: super::RunConfig::default(),
-            options_key: crate::io::report::ATOLL_VERSION.to_string(),
+            options_key: crate::ATOLL_VERSION.to_string(),
             shard: Shard::default(),
             jobs: 1,
             resume: false,
@@ -288,7 +288,7 @@ pub fn run_atlas(
         })
         .collect();
     let record = AtlasRecord {
-        atoll_version: crate::io::report::ATOLL_VERSION.to_string(),
+        atoll_version: crate::ATOLL_VERSION.to_string(),
         manifest: crate::io::shown::shown_path(manifest_path, None),
         shard: config.shard.to_string(),
         islands: positioned,

@@ -9,7 +9,7 @@ use crate::io::qgis::{
     coastline_qml, footprint_qml, heightmap_qml, orthophoto_qml, rgb_stretch, write_project,
     ProjectLayer, QgisProject, Style,
 };
-use crate::io::report::ATOLL_VERSION;
+use crate::ATOLL_VERSION;
 
 /// The orthophoto's stretch: the bands' 2nd to 98th percentile inside the island.
 fn ortho_stretch(p: &Products) -> Option<[[u8; 3]; 2]> {

@@ -201,7 +201,7 @@ fn measure_island(
     }
     row.duration_s = Some(start.elapsed().as_secs_f64());
     let marker = DoneMarker {
-        atoll_version: crate::io::report::ATOLL_VERSION.to_string(),
+        atoll_version: crate::ATOLL_VERSION.to_string(),
         name: entry.name.clone(),
         slug: entry.slug.clone(),
         fingerprint: fingerprint.to_string(),

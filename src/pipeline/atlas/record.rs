@@ -175,7 +175,7 @@ pub fn merge_atlases(shards: &[PathBuf], out: &Path) -> Result<AtlasRecord, Atla
         }
     }
     let record = AtlasRecord {
-        atoll_version: crate::io::report::ATOLL_VERSION.to_string(),
+        atoll_version: crate::ATOLL_VERSION.to_string(),
         manifest: manifests.join(", "),
         shard: format!("merge of {}", shards.len()),
         islands: merged.into_iter().map(|(p, _)| p).collect(),
