@@ -117,42 +117,6 @@ impl IslandRow {
             message,
         }
     }
-
-    /// The row of a finished island from its `report.json` (as parsed JSON); missing fields stay
-    /// empty.
-    ///
-    /// ```
-    /// use atoll::atlas::{IslandRow, Status};
-    /// let report = serde_json::json!({"area_m2": 1000.0, "area_interval_m2": [900.0, 1100.0],
-    ///     "alignment": {"rmse_m": 0.5}, "timings_s": {"total": 2.0}});
-    /// let row = IslandRow::from_report("A", "a", &report);
-    /// assert_eq!(row.status, Status::Done);
-    /// assert_eq!(row.area_interval_m2, Some([900.0, 1100.0]));
-    /// assert_eq!(row.coastline_length_m, None);
-    /// ```
-    pub fn from_report(name: &str, slug: &str, report: &Value) -> IslandRow {
-        let f = |ptr: &str| report.pointer(ptr).and_then(Value::as_f64);
-        let interval = match (f("/area_interval_m2/0"), f("/area_interval_m2/1")) {
-            (Some(a), Some(b)) => Some([a, b]),
-            _ => None,
-        };
-        IslandRow {
-            area_m2: f("/area_m2"),
-            area_interval_m2: interval,
-            area_paper_m2: f("/area_paper_m2"),
-            coastline_length_m: f("/coastline/length_m"),
-            ruler_m: f("/coastline/headline_ruler_m"),
-            geodesic_area_m2: f("/geodesic/area_m2"),
-            rmse_m: f("/alignment/rmse_m"),
-            duration_s: f("/timings_s/total"),
-            masks_split_share: f("/consistency/masks/ambiguous_share"),
-            masks_left_out: report
-                .pointer("/masks_left_out")
-                .and_then(Value::as_array)
-                .map(Vec::len),
-            ..IslandRow::bare(name, slug, Status::Done, None)
-        }
-    }
 }
 
 /// 64-bit FNV-1a of `bytes`: a stable fingerprint (same value on every platform and release).
@@ -328,9 +292,12 @@ mod tests {
 
     #[test]
     fn geojson_carries_the_island_figures() {
-        let report =
-            json!({"area_m2": 5.0, "coastline": {"length_m": 9.0, "headline_ruler_m": 1.0}});
-        let row = IslandRow::from_report("A", "a", &report);
+        let row = IslandRow {
+            area_m2: Some(5.0),
+            coastline_length_m: Some(9.0),
+            ruler_m: Some(1.0),
+            ..IslandRow::bare("A", "a", Status::Done, None)
+        };
         let coast = json!({"type": "FeatureCollection", "features": [
             {"type": "Feature", "properties": {"area_m2": 4.0}, "geometry": null},
             {"type": "Feature", "geometry": null}]});
@@ -344,7 +311,10 @@ mod tests {
 
     #[test]
     fn csv_round_trips_through_the_manifest_reader_rules() {
-        let mut row = IslandRow::from_report("Q \"x\"", "q-x", &json!({"area_m2": 1.5}));
+        let mut row = IslandRow {
+            area_m2: Some(1.5),
+            ..IslandRow::bare("Q \"x\"", "q-x", Status::Done, None)
+        };
         row.message = Some("a\nb".into());
         let csv = summary_csv(&[row]);
         assert_eq!(csv.lines().count(), 3, "the quoted newline spans two lines");
@@ -354,7 +324,10 @@ mod tests {
     #[test]
     fn index_escapes_names_and_links_existing_files() {
         let rows = [
-            IslandRow::from_report("<A>", "a", &json!({"area_m2": 10.4})),
+            IslandRow {
+                area_m2: Some(10.4),
+                ..IslandRow::bare("<A>", "a", Status::Done, None)
+            },
             IslandRow::bare("B", "b", Status::Failed, Some("boom".into())),
         ];
         let html = index_html("atlas", &rows, &|slug, _| slug == "a");

@@ -1,11 +1,12 @@
 //! One island of an atlas: skipped when done, measured or planned into a partial folder that
 //! is committed whole, or recorded as failed.
 
-use super::{now_ns, read_json, Job, JsonFileError};
+use super::{now_ns, Job, JsonFileError};
 use crate::atlas::{fnv1a64, Entry, IslandRow, Source, Status};
 use crate::gazetteer::{Gazetteer, LocateError};
 use crate::io::esp::{write_esp, EspError, EspProject};
 use crate::io::output::{write_file_atomic, OutputError, StagedFolder};
+use crate::io::report::Report;
 use crate::pipeline::staged::{stage_inputs, InputModels, StageError};
 use crate::pipeline::{error_chain, find_tracking, measure_scene, RunError, SceneError, Silent};
 use crate::plan::{plan_orbit, PlanConfig, PlanError, Site};
@@ -141,6 +142,23 @@ pub(super) fn run_one(job: &Job<'_>, entry: &Entry) -> (IslandRow, bool) {
     }
 }
 
+/// The summary row of a measured island, from its report (the one report.json holds).
+fn island_row(name: &str, slug: &str, report: &Report) -> IslandRow {
+    IslandRow {
+        area_m2: Some(report.area_m2),
+        area_interval_m2: Some(report.area_interval_m2),
+        area_paper_m2: Some(report.area_paper_m2),
+        coastline_length_m: report.coastline.as_ref().map(|c| c.length_m),
+        ruler_m: report.coastline.as_ref().map(|c| c.headline_ruler_m),
+        geodesic_area_m2: report.geodesic.as_ref().map(|g| g.area_m2),
+        rmse_m: Some(report.alignment.rmse_m),
+        duration_s: Some(report.timings_s.total),
+        masks_split_share: report.consistency.masks.as_ref().map(|a| a.ambiguous_share),
+        masks_left_out: Some(report.masks_left_out.len()),
+        ..IslandRow::bare(name, slug, Status::Done, None)
+    }
+}
+
 /// The completion marker in `dir`, when it was written for this island (its name and slug).
 fn finished(dir: &Path, entry: &Entry) -> Option<DoneMarker> {
     let text = std::fs::read_to_string(dir.join("DONE.json")).ok()?;
@@ -174,15 +192,17 @@ fn measure_island(
         Ok(r) => r,
         Err(_) => Err(Box::new(MeasureFailure::Panicked)),
     };
-    if let Err(source) = measured {
+    let report = match measured {
+        Ok(report) => report,
         // Dropping `staged` removes the partial folder.
-        return Err(IslandError::Measure {
-            scene: scene.to_path_buf(),
-            source,
-        });
-    }
-    let report = read_json(&work.join("report.json"))?;
-    let mut row = IslandRow::from_report(&entry.name, &entry.slug, &report);
+        Err(source) => {
+            return Err(IslandError::Measure {
+                scene: scene.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let mut row = island_row(&entry.name, &entry.slug, &report);
     if let (Some(reference), Some(compare)) = (entry.reference.as_deref(), job.compare) {
         // A reference problem does not undo the measurement: the island stays done and the
         // summary says why it has no comparison.
