@@ -6,11 +6,11 @@
 //! [`OrbitInput`] and [`SceneParts`]; the command line prints the [`Inspection`]. Angles in
 //! degrees, lengths in metres, positions WGS 84.
 
-use crate::camera::Intrinsics;
-use crate::consistency::{
+use crate::method::camera::Intrinsics;
+use crate::method::consistency::{
     aspect_matches, check_fov, intrinsics_fov_vertical_deg, ConsistencyConfig,
 };
-use crate::geodesy::{mean_position, Geodetic, LocalFrame};
+use crate::method::geodesy::{mean_position, Geodetic, LocalFrame};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
@@ -99,7 +99,7 @@ pub struct OrbitSummary {
 /// The figures of an orbit.
 ///
 /// ```
-/// use atoll::geodesy::Geodetic;
+/// use atoll::method::geodesy::Geodetic;
 /// use atoll::inspect::{summarize_orbit, OrbitInput};
 /// // Four cameras 1 km north, east, south and west of a point, 600 m up.
 /// let (lat, lon) = (40.0_f64, -74.0_f64);
@@ -253,15 +253,15 @@ pub struct SceneParts<'a> {
     /// The masks.
     pub masks: &'a MasksSummary,
     /// How the tracking fits the project (`.esp`) beside it, when there is one.
-    pub project: Option<&'a crate::consistency::project::ProjectMatch>,
+    pub project: Option<&'a crate::method::consistency::project::ProjectMatch>,
 }
 
 /// Whether a scene's parts agree: frame counts, mask sizes against the render, and the field of
 /// view (the checks `atoll run` makes, with the same thresholds).
 ///
 /// ```
-/// use atoll::camera::Intrinsics;
-/// use atoll::consistency::ConsistencyConfig;
+/// use atoll::method::camera::Intrinsics;
+/// use atoll::method::consistency::ConsistencyConfig;
 /// use atoll::inspect::{scene_checks, MasksSummary, SceneParts};
 /// let tracking = vec![Intrinsics::from_vertical_fov(40.0, 1920, 1080); 3];
 /// let masks = MasksSummary { count: 2, sizes: vec![((960, 540), 2)], kind: None,
@@ -471,7 +471,7 @@ pub fn orbit_warnings(orbit: &OrbitSummary) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geodesy::Geodetic;
+    use crate::method::geodesy::Geodetic;
 
     #[test]
     fn lines_of_sight_meet_at_the_orbit_centre() {

@@ -1,16 +1,32 @@
 //! atoll: real-scale island area and coastline from a Google Earth Studio orbit, a Pi-Long
 //! reconstruction and per-frame island masks.
 //!
-//! Data flows one way through typed stages, each in its own module:
+//! Data flows one way through typed stages:
 //!
 //! ```text
 //! footage/ (GES tracking JSON) ─┐
 //! reconstruction/ (Pi-Long)    ─┼→ Scene ─align→ aligned cloud ─vote→ island points ─area→ Measurement
-//! masks/ (PNG per frame)       ─┘
+//! masks/ (PNG per frame)       ─┘                        ─georef→ coastline, rasters → products
 //! ```
 //!
-//! Pure computation ([`geodesy`], [`align`], [`vote`], [`area`]) knows nothing of files;
-//! [`io`] reads and writes the formats; the binary is glue.
+//! The house has four layers, each a module (docs/architecture.md draws them):
+//!
+//! - [`method`]: pure computation, one stage per module ([`method::align`], [`method::vote`],
+//!   [`method::area`], [`method::georef`], …). It reads no file, writes none and runs no model;
+//!   `tests/layers.rs` fails when a method module names [`io`], [`pipeline`], [`infer`] or
+//!   `std::fs`.
+//! - [`io`]: the formats, readers and writers generic over `Read`/`Write` where the format
+//!   allows; [`infer`]: the ONNX Runtime sessions.
+//! - [`pipeline`]: the library calls a front end makes (`measure_scene`, `atlas`, `bench`, …),
+//!   each reading with [`io`], computing with [`method`], writing with [`io`].
+//! - The vocabulary every layer shares: [`setting`] (configuration ranges), [`remedy`] (which
+//!   setting changes an error's outcome), [`ATOLL_VERSION`]; and the tools beside the
+//!   measurement, which do their own I/O: [`synth`] (scene generator: it writes the scenes it
+//!   makes), [`gazetteer`] (place names: it reads the embedded and user gazetteers), [`atlas`]
+//!   (manifests and summaries), [`inspect`] (a scene's checks), [`csv_records`].
+//!
+//! The binary (`src/main.rs`, `src/cli`) is glue: arguments to validated configurations, then one
+//! [`pipeline`] call.
 
 /// atoll's version, as every product and report states it (the crate's version).
 ///
@@ -19,36 +35,14 @@
 /// ```
 pub const ATOLL_VERSION: &str = env!("CARGO_PKG_VERSION");
 
-pub mod align;
-pub mod area;
 pub mod atlas;
-pub mod camera;
-pub mod cloud;
-pub mod coastline;
-pub mod compare;
-pub mod consistency;
-pub mod crs;
 pub mod csv_records;
-pub mod drift;
 pub mod gazetteer;
-pub mod geodesy;
-pub mod georef;
 pub mod infer;
 pub mod inspect;
-pub mod interval;
 pub mod io;
-pub mod mask;
-pub mod measure;
+pub mod method;
 pub mod pipeline;
-pub mod plan;
-pub mod prompt;
-pub mod raster;
-pub mod reconstruct;
 pub mod remedy;
-pub mod segment;
 pub mod setting;
-pub mod shore;
-pub mod stage;
 pub mod synth;
-pub mod utm;
-pub mod vote;

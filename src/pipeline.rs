@@ -25,8 +25,6 @@ pub mod synth;
 pub use loaded::LoadedScene;
 pub use scene::{find_tracking, input_source, InputSource, SceneError, SceneInput};
 
-use crate::align::{AlignError, Centres};
-use crate::georef::{georeference_with_views, GeorefConfig, GeorefError, Products};
 use crate::io::output::{OutputError, ReplacePolicy, StagedOutput};
 use crate::io::products::{write_products, write_stac, ProductsMeta, WriteProductsError};
 use crate::io::report::{
@@ -35,9 +33,11 @@ use crate::io::report::{
 };
 use crate::io::shown::{folder_name, shown_path};
 use crate::io::InputError;
-use crate::measure::{measure, MeasureConfig, MeasureError, Measurement};
-use crate::shore::ShoreViews;
-use crate::stage::Stage;
+use crate::method::align::{AlignError, Centres};
+use crate::method::georef::{georeference_with_views, GeorefConfig, GeorefError, Products};
+use crate::method::measure::{measure, MeasureConfig, MeasureError, Measurement};
+use crate::method::shore::ShoreViews;
+use crate::method::stage::Stage;
 use std::path::{Component, Path, PathBuf};
 use std::time::Instant;
 
@@ -208,7 +208,7 @@ pub enum RunError {
         project: PathBuf,
         /// What the comparison found.
         #[source]
-        source: crate::consistency::project::TrackingShifted,
+        source: crate::method::consistency::project::TrackingShifted,
     },
     /// Georeferencing failed.
     #[error("georeferencing the island")]
@@ -454,14 +454,14 @@ fn place_measure_error(e: MeasureError, inputs: &ScenePaths) -> RunError {
 fn check_split_band(
     m: &mut Measurement,
     p: &Products,
-    config: &crate::consistency::ConsistencyConfig,
+    config: &crate::method::consistency::ConsistencyConfig,
     inputs: &ScenePaths,
 ) -> Result<(), RunError> {
-    use crate::consistency::band::{check_split_band, split_band, split_points_near};
+    use crate::method::consistency::band::{check_split_band, split_band, split_points_near};
     if m.consistency.masks.is_none() {
         return Ok(());
     }
-    let Some(centre) = crate::camera::orbit_centre(&m.cameras, 0.0) else {
+    let Some(centre) = crate::method::camera::orbit_centre(&m.cameras, 0.0) else {
         return Ok(());
     };
     // The island's reach from the orbit's centre, and a margin for a damaged band beside it.
@@ -482,7 +482,7 @@ fn check_split_band(
     );
     // The density of the island's points: the robust estimate's cells.
     let area_per_point_m2 = m.robust.cell_size_m.powi(2) / m.robust.points_per_cell;
-    let gsd_m = crate::camera::median_distance_m(&m.cameras, centre)
+    let gsd_m = crate::method::camera::median_distance_m(&m.cameras, centre)
         .zip(m.cameras.first())
         .map(|(d, c)| d / c.intrinsics.fy);
     let band =

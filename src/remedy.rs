@@ -6,33 +6,33 @@
 //! error asks [`remedy_of`], which knows the library's error types, including those that wrap
 //! another transparently (their inner error is not in the chain of sources).
 
-use crate::area::AreaError;
-use crate::consistency::ConsistencyError;
 use crate::infer::InferError;
 use crate::io::output::{OutputError, OutputRefusal};
-use crate::measure::MeasureError;
+use crate::method::area::AreaError;
+use crate::method::consistency::ConsistencyError;
+use crate::method::measure::MeasureError;
+use crate::method::reconstruct::MergeError;
 use crate::pipeline::reconstruct::ReconstructRunError;
 use crate::pipeline::segment::SegmentRunError;
-use crate::reconstruct::MergeError;
 use std::error::Error;
 
 /// A setting that changes the outcome of an error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Remedy {
-    /// [`ConsistencyConfig::accept_poor_alignment`](crate::consistency::ConsistencyConfig):
+    /// [`ConsistencyConfig::accept_poor_alignment`](crate::method::consistency::ConsistencyConfig):
     /// measure although the reconstruction does not fit the tracked cameras.
     AcceptPoorAlignment,
     /// [`ReplacePolicy::Any`](crate::io::output::ReplacePolicy): replace an output folder
     /// atoll did not write.
     ReplaceOutput,
-    /// [`AgreementConfig::accept_poor_masks`](crate::consistency::agreement::AgreementConfig):
+    /// [`AgreementConfig::accept_poor_masks`](crate::method::consistency::agreement::AgreementConfig):
     /// measure although the masks do not agree through the cloud.
     AcceptPoorMasks,
     /// The vote rule's `min_votes`: the votes an island point needs.
     MinVotes,
     /// [`Device::Cpu`](crate::infer::Device): run the model on the CPU.
     CpuDevice,
-    /// [`MergeConfig::overlap_frames`](crate::reconstruct::MergeConfig): the frames two chunks
+    /// [`MergeConfig::overlap_frames`](crate::method::reconstruct::MergeConfig): the frames two chunks
     /// share.
     ChunkOverlap,
 }
@@ -40,7 +40,7 @@ pub enum Remedy {
 /// The remedy of the first error in `err`'s chain (itself, then its sources) that has one.
 ///
 /// ```
-/// use atoll::area::AreaError;
+/// use atoll::method::area::AreaError;
 /// use atoll::remedy::{remedy, Remedy};
 /// let err = AreaError::TooFewPoints { found: 2, needed: 3 };
 /// assert_eq!(remedy(&err), Some(Remedy::MinVotes));

@@ -7,13 +7,13 @@
 //! once and every refusal reads the same.
 
 #[cfg(test)]
-use crate::georef::GeorefConfig;
+use crate::method::georef::GeorefConfig;
 #[cfg(test)]
-use crate::measure::MeasureConfig;
+use crate::method::measure::MeasureConfig;
+#[cfg(test)]
+use crate::method::vote::{VoteRule, ZBufferCell};
 #[cfg(test)]
 use crate::pipeline::reconstruct::ReconstructRunConfig;
-#[cfg(test)]
-use crate::vote::{VoteRule, ZBufferCell};
 
 /// A tunable setting with an allowed range, of any configuration: measuring (vote, alignment,
 /// area), georeferencing, reconstruction (model, chunks, cloud), segmentation, prompts and the
@@ -111,7 +111,7 @@ impl Setting {
 /// A setting outside its allowed range.
 ///
 /// ```
-/// use atoll::measure::MeasureConfig;
+/// use atoll::method::measure::MeasureConfig;
 /// use atoll::setting::Setting;
 /// let mut cfg = MeasureConfig::default();
 /// cfg.vote.depth_tolerance_m = -1.0;

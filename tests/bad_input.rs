@@ -423,11 +423,11 @@ fn reconstructed_cameras_all_at_one_point_fail_cleanly() {
 
 // --- Masks -----------------------------------------------------------------------------------
 
-fn rewrite_masks(scene: &Path, f: impl Fn(u32, u32) -> atoll::mask::Mask) {
+fn rewrite_masks(scene: &Path, f: impl Fn(u32, u32) -> atoll::method::mask::Mask) {
     map_masks(scene, |m| f(m.width(), m.height()));
 }
 
-fn map_masks(scene: &Path, f: impl Fn(&atoll::mask::Mask) -> atoll::mask::Mask) {
+fn map_masks(scene: &Path, f: impl Fn(&atoll::method::mask::Mask) -> atoll::method::mask::Mask) {
     for path in mask_paths(scene) {
         let m = atoll::io::masks::read_mask_file(&path).unwrap();
         let file = std::fs::File::create(&path).unwrap();
@@ -435,15 +435,15 @@ fn map_masks(scene: &Path, f: impl Fn(&atoll::mask::Mask) -> atoll::mask::Mask) 
     }
 }
 
-fn full(w: u32, h: u32) -> atoll::mask::Mask {
-    atoll::mask::Mask::new(w, h, vec![true; (w * h) as usize]).unwrap()
+fn full(w: u32, h: u32) -> atoll::method::mask::Mask {
+    atoll::method::mask::Mask::new(w, h, vec![true; (w * h) as usize]).unwrap()
 }
 
 #[test]
 fn empty_masks_name_the_masks_folder() {
     let h = Harness::new();
     let scene = scene_copy(&h);
-    rewrite_masks(&scene, atoll::mask::Mask::empty);
+    rewrite_masks(&scene, atoll::method::mask::Mask::empty);
     let masks = scene.join("masks");
     let err = run_fails(&h, &scene, &masks);
     let expected = format!(
@@ -475,7 +475,7 @@ fn inverted_masks_are_refused_naming_the_masks_folder() {
     let scene = scene_copy(&h);
     map_masks(&scene, |m| {
         let bits = m.bits().iter().map(|b| !b).collect();
-        atoll::mask::Mask::new(m.width(), m.height(), bits).unwrap()
+        atoll::method::mask::Mask::new(m.width(), m.height(), bits).unwrap()
     });
     let masks = scene.join("masks");
     let err = run_fails(&h, &scene, &masks);
@@ -497,7 +497,7 @@ fn masks_shifted_by_a_quarter_of_the_frame_are_refused() {
                 m.bits()[v * w + (u + w - w / 4) % w]
             })
             .collect();
-        atoll::mask::Mask::new(m.width(), m.height(), bits).unwrap()
+        atoll::method::mask::Mask::new(m.width(), m.height(), bits).unwrap()
     });
     let masks = scene.join("masks");
     let err = run_fails(&h, &scene, &masks);
@@ -559,7 +559,7 @@ fn masks_scaled_with_rounding_are_accepted() {
     // 480×270 scaled by 1/3.7 is 129.7×72.97: 130×73 keeps the ratio within rounding.
     let h = Harness::new();
     let scene = scene_copy(&h);
-    rewrite_masks(&scene, |_, _| atoll::mask::Mask::empty(130, 73));
+    rewrite_masks(&scene, |_, _| atoll::method::mask::Mask::empty(130, 73));
     let err = run_fails(&h, &scene, &scene.join("masks"));
     assert!(!err.contains("aspect ratio"), "{err}");
     assert!(err.contains("no frame's mask marks any island"), "{err}");

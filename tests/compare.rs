@@ -4,11 +4,11 @@
 
 mod common;
 
-use atoll::compare::{compare_enu, CompareConfig};
-use atoll::crs::Crs;
-use atoll::geodesy::lonlat_polygon_to_enu;
-use atoll::geodesy::{Geodetic, LocalFrame};
 use atoll::io::outline::read_outline_file;
+use atoll::method::compare::{compare_enu, CompareConfig};
+use atoll::method::crs::Crs;
+use atoll::method::geodesy::lonlat_polygon_to_enu;
+use atoll::method::geodesy::{Geodetic, LocalFrame};
 use common::{external, read_json, repo_root, Harness, NY_32118_PRJ};
 use geo::{Centroid, LineString, MultiPolygon, Polygon};
 use rand::{Rng, SeedableRng};
@@ -148,7 +148,10 @@ fn liberty_against_itself_in_ny_state_plane_feet() {
 /// A Shapefile in EPSG:32118 (projected without PROJ: EPSG:2263's cone in metres).
 fn ny_metres_shapefile(h: &Harness) -> std::path::PathBuf {
     let shp = h.path("ny_m.shp");
-    let (lcc, ft) = (atoll::crs::NY_LONG_ISLAND, atoll::crs::US_SURVEY_FOOT_M);
+    let (lcc, ft) = (
+        atoll::method::crs::NY_LONG_ISLAND,
+        atoll::method::crs::US_SURVEY_FOOT_M,
+    );
     // The same cone as EPSG:2263's.
     let (x, y) = Crs::NyLongIsland2263.from_lonlat(-74.0445, 40.6892);
     let (mx, my) = lcc.forward(-74.0445, 40.6892);
@@ -243,7 +246,7 @@ fn run_folder_result_is_shifted_and_measured() {
         .map(|p| {
             use geo::Translate;
             let enu = lonlat_polygon_to_enu(p, &frame).translate(2.0, 0.0);
-            atoll::geodesy::enu_polygon_to_lonlat(&enu, &frame)
+            atoll::method::geodesy::enu_polygon_to_lonlat(&enu, &frame)
         })
         .collect();
     let gj = geojson::GeoJson::Geometry(geojson::Geometry::new(geojson::Value::from(
@@ -372,7 +375,7 @@ fn metrics_and_projections_agree_with_shapely_and_pyproj() {
     for (p, [lon, lat]) in projected.iter().zip(&lonlat) {
         let (x, y) = Crs::NyLongIsland2263.from_lonlat(*lon, *lat);
         let (px, py) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
-        let ft = atoll::crs::US_SURVEY_FOOT_M;
+        let ft = atoll::method::crs::US_SURVEY_FOOT_M;
         assert!(
             ((x - px) * ft).abs() < 1e-3 && ((y - py) * ft).abs() < 1e-3,
             "{x} {y} vs {px} {py}"

@@ -250,7 +250,7 @@ fn write_project(scene: &Path) {
     let tracking =
         atoll::io::ges::read_tracking_file(&scene.join("footage/tracking.json")).unwrap();
     let n = tracking.frames.len();
-    let track = |f: &dyn Fn(&atoll::geodesy::Geodetic) -> f64| Track {
+    let track = |f: &dyn Fn(&atoll::method::geodesy::Geodetic) -> f64| Track {
         value: f(&tracking.frames[0].coordinate),
         interpolation: Interpolation::Linear,
         keyframes: (0..n)

@@ -6,15 +6,15 @@
 //! installed; required with `ATOLL_REQUIRE_TOOLS=1`).
 //!
 //! The fixtures are projected without PROJ, so the test is independent of it: EPSG:32118 is the
-//! Lambert Conformal Conic of EPSG:2263 with its offsets in metres ([`atoll::crs::NY_LONG_ISLAND`]), EPSG:3857 the
+//! Lambert Conformal Conic of EPSG:2263 with its offsets in metres ([`atoll::method::crs::NY_LONG_ISLAND`]), EPSG:3857 the
 //! spherical Mercator in closed form.
 #![cfg(feature = "proj")]
 
 mod common;
 
-use atoll::crs::proj::ProjCrs;
-use atoll::crs::{Crs, NY_LONG_ISLAND};
 use atoll::io::outline::read_outline_file;
+use atoll::method::crs::proj::ProjCrs;
+use atoll::method::crs::{Crs, NY_LONG_ISLAND};
 use common::{external, read_json, repo_root, Harness, NY_32118_PRJ};
 use geo::{Centroid, MultiPolygon};
 

@@ -135,7 +135,7 @@ fn split_parts_inverts_join_parts() {
 #[test]
 #[ignore = "writes fuzz/corpus; run by hand before fuzzing"]
 fn write_seed_corpus() {
-    use atoll::cloud::PointCloud;
+    use atoll::method::cloud::PointCloud;
     let root = repo_root().join("fuzz/corpus");
     let put = |target: &str, name: &str, bytes: &[u8]| {
         let dir = root.join(target);
@@ -206,17 +206,17 @@ fn write_seed_corpus() {
         put("poses", name, head.join("\n").as_bytes());
     }
     // .esp: a planned orbit of 4 frames.
-    let site = atoll::plan::Site {
+    let site = atoll::method::plan::Site {
         name: "Liberty Island".into(),
         latitude_deg: 40.6892,
         longitude_deg: -74.0445,
         extent_m: 500.0,
     };
-    let cfg = atoll::plan::PlanConfig {
+    let cfg = atoll::method::plan::PlanConfig {
         frames: 4,
-        ..atoll::plan::PlanConfig::default()
+        ..atoll::method::plan::PlanConfig::default()
     };
-    let plan = atoll::plan::plan_orbit(&site, &cfg).unwrap();
+    let plan = atoll::method::plan::plan_orbit(&site, &cfg).unwrap();
     let mut esp = Vec::new();
     atoll::io::esp::write_esp(&mut esp, &atoll::io::esp::EspProject::from_plan(&plan)).unwrap();
     put("esp", "orbit4.esp", &esp);
@@ -228,7 +228,7 @@ fn write_seed_corpus() {
             &std::fs::read(sample.join("masks").join(name)).unwrap(),
         );
     }
-    let m = atoll::mask::Mask::new(5, 3, (0..15).map(|i| i % 3 == 0).collect()).unwrap();
+    let m = atoll::method::mask::Mask::new(5, 3, (0..15).map(|i| i % 3 == 0).collect()).unwrap();
     let mut png = Vec::new();
     atoll::io::masks::write_mask(&mut png, &m).unwrap();
     put("mask", "small.png", &png);

@@ -80,7 +80,7 @@ fn inspect_reports_the_masks_kind_blank_frames_and_polarity() {
                 .iter()
                 .map(|b| *b != invert && !blank.contains(&i))
                 .collect();
-            let out = atoll::mask::Mask::new(m.width(), m.height(), bits).unwrap();
+            let out = atoll::method::mask::Mask::new(m.width(), m.height(), bits).unwrap();
             let file =
                 std::fs::File::create(scene.join("masks").join(p.file_name().unwrap())).unwrap();
             atoll::io::masks::write_mask(file, &out).unwrap();

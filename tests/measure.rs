@@ -275,7 +275,7 @@ fn blank_masks_explain_that_no_island_was_found() {
     copy_scene(noisy_scene(), &broken);
     for path in atoll::io::masks::list_masks(&broken.join("masks")).unwrap() {
         let m = atoll::io::masks::read_mask_file(&path).unwrap();
-        let blank = atoll::mask::Mask::empty(m.width(), m.height());
+        let blank = atoll::method::mask::Mask::empty(m.width(), m.height());
         let file = std::fs::File::create(&path).unwrap();
         atoll::io::masks::write_mask(file, &blank).unwrap();
     }
@@ -456,7 +456,7 @@ fn frames_whose_masks_disagree_are_left_out() {
                 .map(|i| m.bits()[(i / w) * w + (i % w + w - w / 4) % w])
                 .collect()
         };
-        let bad = atoll::mask::Mask::new(m.width(), m.height(), bits).unwrap();
+        let bad = atoll::method::mask::Mask::new(m.width(), m.height(), bits).unwrap();
         atoll::io::masks::write_mask(std::fs::File::create(path).unwrap(), &bad).unwrap();
     }
     let r = run_scene(&h, &scene, &[]);

@@ -9,9 +9,9 @@
 
 mod common;
 
-use atoll::align::umeyama;
 use atoll::io::masks::{list_masks, read_mask_file};
 use atoll::io::pilong::read_reconstruction_dir;
+use atoll::method::align::umeyama;
 use common::orbit::{
     island_pixel, model, orbit, render_frames, write_orbit_tracking, FRAME_H, FRAME_W,
 };

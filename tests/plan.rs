@@ -5,10 +5,10 @@
 
 mod common;
 
-use atoll::camera::{Camera, Intrinsics, Pose};
-use atoll::geodesy::{Geodetic, LocalFrame};
 use atoll::io::esp::{read_esp, EspProject};
-use atoll::plan::framing::look_at;
+use atoll::method::camera::{Camera, Intrinsics, Pose};
+use atoll::method::geodesy::{Geodetic, LocalFrame};
+use atoll::method::plan::framing::look_at;
 use common::{read_json, Harness};
 use nalgebra::Vector3;
 

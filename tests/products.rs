@@ -16,9 +16,9 @@ mod qgis;
 #[path = "products/stac.rs"]
 mod stac;
 
-use atoll::coastline::check_valid;
-use atoll::geodesy::lonlat_polygon_to_enu;
-use atoll::geodesy::{Geodetic, LocalFrame};
+use atoll::method::coastline::check_valid;
+use atoll::method::geodesy::lonlat_polygon_to_enu;
+use atoll::method::geodesy::{Geodetic, LocalFrame};
 use common::{external, read_json, repo_root, Harness};
 use geo::{Area, BooleanOps, MultiPolygon, Polygon, Winding};
 use std::path::{Path, PathBuf};

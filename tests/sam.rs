@@ -11,7 +11,7 @@
 mod common;
 
 use atoll::io::masks::{list_masks, read_mask_file};
-use atoll::prompt::{encoder_image, Detected, Family};
+use atoll::method::prompt::{encoder_image, Detected, Family};
 use common::orbit::{
     island_pixel, model, orbit, render_frames, write_orbit_tracking, Orbit, FRAME_H, FRAME_W,
 };

@@ -3,8 +3,10 @@
 
 mod common;
 
-use atoll::geodesy::{Geodetic, LocalFrame};
-use atoll::georef::{decide_sea_level, HeightDatum, SeaLevelConfig, SeaLevelSource, VerticalError};
+use atoll::method::geodesy::{Geodetic, LocalFrame};
+use atoll::method::georef::{
+    decide_sea_level, HeightDatum, SeaLevelConfig, SeaLevelSource, VerticalError,
+};
 use common::{read_json, repo_root, Harness};
 
 /// The numbers of the sentence of `shared/formats.md` that follows `after`, up to `until`.

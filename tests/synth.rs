@@ -3,11 +3,11 @@
 
 mod common;
 
-use atoll::align::umeyama;
-use atoll::geodesy::{Geodetic, LocalFrame};
 use atoll::io::ges::read_tracking_file;
 use atoll::io::masks::{list_masks, read_mask_file};
 use atoll::io::pilong::read_reconstruction_dir;
+use atoll::method::align::umeyama;
+use atoll::method::geodesy::{Geodetic, LocalFrame};
 use common::{files_below, read_json, Harness};
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;

@@ -9,7 +9,6 @@
 use std::path::{Path, PathBuf};
 
 use atoll::atlas::{parse_manifest, ManifestFormat};
-use atoll::geodesy::LocalFrame;
 use atoll::io::esp::{read_esp, write_esp};
 use atoll::io::ges::{read_tracking, write_tracking};
 use atoll::io::masks::{read_mask, read_mask_file, write_mask};
@@ -19,6 +18,7 @@ use atoll::io::ply::{read_ply, read_ply_file, write_ply};
 use atoll::io::reference::{
     parse_reference_geojson, read_reference_file, ReferenceOptions, ReferenceSelection,
 };
+use atoll::method::geodesy::LocalFrame;
 
 /// Separates the files of a multi-file input (`shapefile`, `gpkg`).
 pub const SPLIT: &[u8] = b"ATOLLSPLIT";

@@ -106,7 +106,7 @@ impl CompareReference for Compare {
             coastline,
             reference,
             &atoll::io::reference::ReferenceOptions::default(),
-            &atoll::compare::CompareConfig::default(),
+            &atoll::method::compare::CompareConfig::default(),
             out_dir,
             atoll::io::output::ReplacePolicy::default(),
         )

@@ -4,10 +4,10 @@
 
 use super::ui::Ui;
 use anyhow::{Context, Result};
-use atoll::compare::{CompareConfig, CompareError};
-use atoll::crs::Crs;
 use atoll::io::output::ReplacePolicy;
 use atoll::io::reference::{ReferenceError, ReferenceOptions, ReferenceSelection};
+use atoll::method::compare::{CompareConfig, CompareError};
+use atoll::method::crs::Crs;
 use atoll::pipeline::compare::{compare_to, summary, CompareRunError};
 use std::path::PathBuf;
 

@@ -3,7 +3,7 @@
 //! [`atoll::pipeline::inspect`].
 
 use anyhow::{Context, Result};
-use atoll::consistency::ConsistencyConfig;
+use atoll::method::consistency::ConsistencyConfig;
 use atoll::pipeline::inspect::{inspect_path, inspection_text};
 use std::path::PathBuf;
 

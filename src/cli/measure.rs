@@ -4,18 +4,18 @@
 use super::ui::Ui;
 use super::UsageError;
 use anyhow::Result;
-use atoll::align::AlignConfig;
-use atoll::area::AreaConfig;
-use atoll::consistency::ConsistencyConfig;
-use atoll::drift::DriftConfig;
-use atoll::geodesy::Geodetic;
-use atoll::georef::{GeorefConfig, SeaLevelSource};
 use atoll::io::masks::MaskThreshold;
 use atoll::io::output::ReplacePolicy;
 use atoll::io::report::Report;
-use atoll::measure::{MeasureConfig, ProjectWith};
+use atoll::method::align::AlignConfig;
+use atoll::method::area::AreaConfig;
+use atoll::method::consistency::ConsistencyConfig;
+use atoll::method::drift::DriftConfig;
+use atoll::method::geodesy::Geodetic;
+use atoll::method::georef::{GeorefConfig, SeaLevelSource};
+use atoll::method::measure::{MeasureConfig, ProjectWith};
+use atoll::method::vote::{VoteConfig, VoteRule, ZBufferCell};
 use atoll::pipeline::{measure_scene, RunConfig, RunObserver, ScenePaths};
-use atoll::vote::{VoteConfig, VoteRule, ZBufferCell};
 use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
 
@@ -228,8 +228,8 @@ impl MeasureOptions {
         }
         let crs = match self.crs.as_deref() {
             Some(code) => Some(
-                atoll::crs::Crs::parse_code(code)
-                    .and_then(atoll::crs::Crs::for_products)
+                atoll::method::crs::Crs::parse_code(code)
+                    .and_then(atoll::method::crs::Crs::for_products)
                     .map_err(|e| UsageError(format!("--crs {code}: {e}")))?,
             ),
             None => GeorefConfig::default().crs,
@@ -325,7 +325,7 @@ impl MeasureOptions {
             paper_pass: !self.no_paper,
             consistency: ConsistencyConfig {
                 accept_poor_alignment: self.accept_poor_alignment,
-                agreement: atoll::consistency::agreement::AgreementConfig {
+                agreement: atoll::method::consistency::agreement::AgreementConfig {
                     accept_poor_masks: self.accept_poor_masks,
                     ..Default::default()
                 },

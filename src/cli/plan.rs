@@ -9,8 +9,8 @@ use atoll::gazetteer::describe::hit_text;
 use atoll::gazetteer::Gazetteer;
 use atoll::io::esp::{write_esp, EspProject};
 use atoll::io::output::write_file_atomic;
-use atoll::plan::site::{site_at_point, PointSite, DEFAULT_EXTENT_M};
-use atoll::plan::{plan_orbit, preview::path_geojson, PlanConfig, Site};
+use atoll::method::plan::site::{site_at_point, PointSite, DEFAULT_EXTENT_M};
+use atoll::method::plan::{plan_orbit, preview::path_geojson, PlanConfig, Site};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `atoll plan`.

@@ -8,8 +8,8 @@ use super::UsageError;
 use anyhow::Result;
 use atoll::infer::{Device, ModelKind, SessionConfig};
 use atoll::io::report::InferenceRecord;
+use atoll::method::reconstruct::{CloudConfig, MergeConfig};
 use atoll::pipeline::reconstruct::{reconstruct_folder, ReconstructRunConfig, DEFAULT_MODEL_WIDTH};
-use atoll::reconstruct::{CloudConfig, MergeConfig};
 use std::path::{Path, PathBuf};
 
 /// Where the model runs.

@@ -58,7 +58,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value_t = ModelKindArg::Auto)]
     pub model_kind: ModelKindArg,
     /// Reconstruction: fraction of the confident points kept (Pi-Long's sample_ratio).
-    #[arg(long, default_value_t = atoll::reconstruct::CloudConfig::default().sample_ratio, value_name = "F")]
+    #[arg(long, default_value_t = atoll::method::reconstruct::CloudConfig::default().sample_ratio, value_name = "F")]
     pub sample_ratio: f64,
     /// Replace --out even when it holds files atoll did not write (all of its content).
     #[arg(long)]

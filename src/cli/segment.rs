@@ -9,10 +9,10 @@ use super::{parse_size, UsageError};
 use anyhow::Result;
 use atoll::infer::SessionConfig;
 use atoll::io::report::InferenceRecord;
+use atoll::method::prompt::PromptConfig;
+use atoll::method::segment::SegmentConfig;
 use atoll::pipeline::prompted::{segment_prompted_folder, PromptedModels};
 use atoll::pipeline::segment::segment_folder;
-use atoll::prompt::PromptConfig;
-use atoll::segment::SegmentConfig;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `atoll segment`.

@@ -3,7 +3,7 @@
 use super::session::{Model, TensorInfo};
 use super::vggt::{VggtModel, VGGT_DEPTH_OUTPUTS, VGGT_POINT_OUTPUTS, VGGT_POSE_OUTPUT};
 use super::{InferError, Pi3Model, SessionConfig, PI3_OUTPUTS};
-use crate::reconstruct::ChunkPrediction;
+use crate::method::reconstruct::ChunkPrediction;
 use std::path::Path;
 
 /// A reconstruction model family.
@@ -69,7 +69,7 @@ pub struct ChunkOutput {
     pub prediction: ChunkPrediction,
     /// VGGT's per-frame `[fx, fy, cx, cy]` from the pose encoding (pixels at the model input
     /// size); `None` for Pi3, whose are recovered from the points by
-    /// [`crate::reconstruct::estimate_intrinsics`].
+    /// [`crate::method::reconstruct::estimate_intrinsics`].
     pub intrinsics: Option<Vec<[f64; 4]>>,
 }
 

@@ -3,8 +3,8 @@
 
 use super::session::{Model, OutputTensor};
 use super::{InferError, SessionConfig};
-use crate::camera::Pose;
-use crate::reconstruct::ChunkPrediction;
+use crate::method::camera::Pose;
+use crate::method::reconstruct::ChunkPrediction;
 use nalgebra::Matrix4;
 use std::path::Path;
 

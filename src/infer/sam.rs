@@ -1,10 +1,10 @@
 //! A promptable SAM-family segmenter: an image encoder run once per frame and a mask decoder
 //! run on its embeddings with point prompts. The family (SAM, SAM 2, EfficientSAM) is detected
-//! from the graphs' tensor names ([`crate::prompt::detect_family`]).
+//! from the graphs' tensor names ([`crate::method::prompt::detect_family`]).
 
 use super::session::{InputValues, Model, NamedInput, OutputTensor};
 use super::{InferError, SessionConfig};
-use crate::prompt::{encoder_image, Detected, Family, Signature};
+use crate::method::prompt::{encoder_image, Detected, Family, Signature};
 use image::RgbImage;
 use std::path::Path;
 
@@ -271,10 +271,10 @@ impl PromptedSegmenter {
 }
 
 fn detect_family_of(encoder: &Model, decoder: &Model) -> Result<Detected, InferError> {
-    crate::prompt::detect_family(&signature(encoder), &signature(decoder)).map_err(|problem| {
-        InferError::Signature {
+    crate::method::prompt::detect_family(&signature(encoder), &signature(decoder)).map_err(
+        |problem| InferError::Signature {
             path: decoder.path().to_path_buf(),
             problem: format!("with encoder {}: {problem}", encoder.path().display()),
-        }
-    })
+        },
+    )
 }

@@ -4,7 +4,7 @@
 
 use super::session::{Model, OutputTensor};
 use super::InferError;
-use crate::reconstruct::{
+use crate::method::reconstruct::{
     decode_pose_encoding, unproject_depth, vggt_conf_logit, ChunkPrediction, POSE_ENCODING_LEN,
 };
 

@@ -1,9 +1,9 @@
 //! `coastline.geojson`: the island coastlines as an RFC 7946 FeatureCollection.
 //!
 //! RFC 7946 fixes the CRS to WGS 84 longitude/latitude in degrees (OGC CRS84), so the file has
-//! no `crs` member. The writer only encodes: the georeferencing stage ([`crate::georef`]) has
+//! no `crs` member. The writer only encodes: the georeferencing stage ([`crate::method::georef`]) has
 //! already taken every vertex from local ENU metres to WGS 84 exactly, through ECEF
-//! ([`crate::geodesy::LocalFrame::enu_to_geodetic`]), and measured the geodesic figures. One
+//! ([`crate::method::geodesy::LocalFrame::enu_to_geodetic`]), and measured the geodesic figures. One
 //! Feature per island, with a Polygon geometry whose exterior ring is counter-clockwise and holes
 //! clockwise *in lon/lat* (checked and fixed here), rings closed, coordinates written with a
 //! fixed number of decimals (7 by default, ≈ 1 cm), a `bbox` on every feature and on the
@@ -245,7 +245,7 @@ fn push_feature(
 /// written then), or the writer's own errors.
 ///
 /// ```
-/// use atoll::geodesy::{enu_polygon_to_lonlat, Geodetic, LocalFrame};
+/// use atoll::method::geodesy::{enu_polygon_to_lonlat, Geodetic, LocalFrame};
 /// use atoll::io::coastline_geojson::*;
 /// use geo::polygon;
 /// let frame = LocalFrame::new(Geodetic { latitude_deg: -17.5, longitude_deg: -149.8, height_m: 0.0 });
@@ -308,7 +308,9 @@ pub fn write_coastline_geojson<W: Write>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geodesy::{enu_polygon_to_lonlat, lonlat_polygon_to_enu, Geodetic, LocalFrame};
+    use crate::method::geodesy::{
+        enu_polygon_to_lonlat, lonlat_polygon_to_enu, Geodetic, LocalFrame,
+    };
     use geo::{polygon, Area, Winding};
     use geo::{GeodesicArea, MapCoords};
     use rand::{Rng, SeedableRng};

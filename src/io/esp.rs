@@ -23,8 +23,8 @@
 
 use std::io::Write;
 
-use crate::geodesy::Geodetic;
-use crate::plan::OrbitPlan;
+use crate::method::geodesy::Geodetic;
+use crate::method::plan::OrbitPlan;
 
 /// The project format version atoll writes (the newest seen in real files).
 pub const MODEL_VERSION: u32 = 18;
@@ -343,7 +343,7 @@ impl EspProject {
     ///
     /// ```
     /// use atoll::io::esp::EspProject;
-    /// use atoll::plan::{plan_orbit, PlanConfig, Site};
+    /// use atoll::method::plan::{plan_orbit, PlanConfig, Site};
     /// let site = Site { name: "Liberty Island".into(), latitude_deg: 40.6892,
     ///                   longitude_deg: -74.0445, extent_m: 500.0 };
     /// let plan = plan_orbit(&site, &PlanConfig { frames: 12, ..PlanConfig::default() }).unwrap();
@@ -361,7 +361,7 @@ impl EspProject {
                 i as f64 / f64::from(duration)
             }
         };
-        let track = |f: &dyn Fn(&crate::plan::PlannedFrame) -> f64| Track {
+        let track = |f: &dyn Fn(&crate::method::plan::PlannedFrame) -> f64| Track {
             value: plan.frames.first().map(f).unwrap_or(0.0),
             interpolation: Interpolation::Linear,
             keyframes: plan
@@ -644,7 +644,7 @@ fn environment() -> RawAttribute {
 ///
 /// ```
 /// use atoll::io::esp::{read_esp, write_esp, EspProject};
-/// use atoll::plan::{plan_orbit, PlanConfig, Site};
+/// use atoll::method::plan::{plan_orbit, PlanConfig, Site};
 /// let site = Site { name: "Liberty Island".into(), latitude_deg: 40.6892,
 ///                   longitude_deg: -74.0445, extent_m: 500.0 };
 /// let plan = plan_orbit(&site, &PlanConfig { frames: 6, ..PlanConfig::default() }).unwrap();

@@ -19,12 +19,12 @@
 //! units in GDAL_METADATA (42112, GDAL's XML: roles `description` and `unittype`). An alpha band
 //! is marked ExtraSamples = 2 (unassociated alpha), so GDAL and QGIS show 0 as transparent.
 //!
-//! Rows: in memory row 0 is the southern-most ([`crate::raster`]); the first TIFF row is the
+//! Rows: in memory row 0 is the southern-most ([`crate::method::raster`]); the first TIFF row is the
 //! northern-most, so rows are flipped on writing.
 //!
 //! ```
 //! use atoll::io::geotiff::{encode_geotiff, GeoRaster};
-//! use atoll::raster::{GridSpec, Raster};
+//! use atoll::method::raster::{GridSpec, Raster};
 //! // A 2 × 2 height map (metres) on WGS 84 / UTM zone 18N (EPSG:32618), 1 m cells.
 //! let spec = GridSpec { origin_x_m: 580_000.0, origin_y_m: 4_504_000.0, cell_size_m: 1.0, cols: 2, rows: 2 };
 //! let heights = Raster { spec, data: vec![1.0, 2.0, f32::NAN, 4.0] };
@@ -37,7 +37,7 @@ mod layout;
 mod tests;
 mod tiles;
 
-use crate::raster::{GridSpec, Raster};
+use crate::method::raster::{GridSpec, Raster};
 use layout::{write_cog, Image, Value};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -178,7 +178,7 @@ impl<'a> GeoRaster<'a> {
     ///
     /// ```
     /// use atoll::io::geotiff::{encode_geotiff, GeoRaster, Vertical};
-    /// use atoll::raster::{GridSpec, Raster};
+    /// use atoll::method::raster::{GridSpec, Raster};
     /// let spec = GridSpec { origin_x_m: 580_000.0, origin_y_m: 4_504_000.0, cell_size_m: 1.0, cols: 1, rows: 1 };
     /// let heights = Raster { spec, data: vec![2.5f32] }; // metres above mean sea level
     /// // WGS 84 / UTM zone 18N + EGM96 height (EPSG:32618 + EPSG:5773).
@@ -249,7 +249,7 @@ pub enum GeoTiffError {
 ///
 /// ```
 /// use atoll::io::geotiff::{encode_geotiff, GeoRaster};
-/// use atoll::raster::{GridSpec, Raster};
+/// use atoll::method::raster::{GridSpec, Raster};
 /// let spec = GridSpec { origin_x_m: 321_000.0, origin_y_m: 5_430_000.0, cell_size_m: 0.5, cols: 3, rows: 1 };
 /// let fp = Raster { spec, data: vec![0u8, 1, 1] };
 /// assert!(encode_geotiff(&GeoRaster::mask(&fp, 32760)).unwrap().len() > 100); // UTM 60S
@@ -264,7 +264,7 @@ pub fn encode_geotiff(raster: &GeoRaster) -> Result<Vec<u8>, GeoTiffError> {
 ///
 /// ```
 /// use atoll::io::geotiff::{write_geotiff, GeoRaster};
-/// use atoll::raster::{GridSpec, Raster};
+/// use atoll::method::raster::{GridSpec, Raster};
 /// let spec = GridSpec { origin_x_m: 580_000.0, origin_y_m: 4_504_000.0, cell_size_m: 1.0, cols: 2, rows: 1 };
 /// let rgb = Raster { spec, data: vec![[10u8, 20, 30], [0, 0, 0]] };
 /// let inside = Raster { spec, data: vec![1u8, 0] }; // the second pixel is transparent
@@ -369,7 +369,7 @@ fn geo_keys(raster: &GeoRaster, epsg: u16) -> (Vec<u16>, String) {
         [len, offset]
     };
     // The CRS's name (readers take the CRS from ProjectedCSTypeGeoKey; the citation is for people).
-    let name = crate::crs::Crs::from_epsg(raster.epsg)
+    let name = crate::method::crs::Crs::from_epsg(raster.epsg)
         .map(|c| c.name())
         .unwrap_or_else(|_| format!("EPSG:{}", raster.epsg));
     // With a vertical CRS GDAL names the compound CRS by this citation: both names.

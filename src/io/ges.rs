@@ -13,9 +13,9 @@ use std::path::Path;
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
-use crate::camera::{Camera, Intrinsics, Pose};
-use crate::geodesy::{Geodetic, LocalFrame};
 use crate::io::InputError;
+use crate::method::camera::{Camera, Intrinsics, Pose};
+use crate::method::geodesy::{Geodetic, LocalFrame};
 
 /// Sphere radius, metres, that one public generator uses for the `position` field; atoll writes
 /// `position` the same way and never reads it.
@@ -197,7 +197,7 @@ impl TrackedFrame {
     /// (forward) axes in ECEF (EPSG:4978) axes.
     ///
     /// ```
-    /// use atoll::geodesy::Geodetic;
+    /// use atoll::method::geodesy::Geodetic;
     /// use atoll::io::ges::TrackedFrame;
     /// let f = TrackedFrame {
     ///     coordinate: Geodetic { latitude_deg: 0.0, longitude_deg: 0.0, height_m: 1000.0 },
@@ -217,7 +217,7 @@ impl Tracking {
     ///
     /// ```
     /// # use atoll::io::ges::{Tracking, TrackedFrame};
-    /// # use atoll::geodesy::Geodetic;
+    /// # use atoll::method::geodesy::Geodetic;
     /// let t = Tracking {
     ///     name: "orbit".into(), width: 1920, height: 1080, frame_rate: 30.0,
     ///     frames: vec![TrackedFrame {
@@ -237,7 +237,7 @@ impl Tracking {
     ///
     /// ```
     /// # use atoll::io::ges::{Tracking, TrackedFrame};
-    /// # use atoll::geodesy::{Geodetic, LocalFrame};
+    /// # use atoll::method::geodesy::{Geodetic, LocalFrame};
     /// let lat = 33.9165;
     /// let t = Tracking {
     ///     name: "nadir".into(), width: 1920, height: 1080, frame_rate: 30.0,
@@ -275,7 +275,7 @@ impl Tracking {
     ///
     /// ```
     /// # use atoll::io::ges::{Tracking, TrackedFrame};
-    /// # use atoll::geodesy::Geodetic;
+    /// # use atoll::method::geodesy::Geodetic;
     /// let frame = |lon: f64| TrackedFrame {
     ///     coordinate: Geodetic { latitude_deg: -17.0, longitude_deg: lon, height_m: 900.0 },
     ///     rotation_deg: [0.0; 3],
@@ -290,7 +290,7 @@ impl Tracking {
     /// assert_eq!(o.height_m, 0.0);
     /// ```
     pub fn centroid_origin(&self) -> Geodetic {
-        crate::geodesy::mean_position(self.frames.iter().map(|f| &f.coordinate))
+        crate::method::geodesy::mean_position(self.frames.iter().map(|f| &f.coordinate))
     }
 
     /// Checks a raw export: at least one frame, a positive image size and frame rate, finite
@@ -459,7 +459,7 @@ pub fn read_tracking_file(path: &Path) -> Result<Tracking, InputError> {
 ///
 /// ```
 /// # use atoll::io::ges::{read_tracking, write_tracking, Tracking, TrackedFrame};
-/// # use atoll::geodesy::Geodetic;
+/// # use atoll::method::geodesy::Geodetic;
 /// let t = Tracking {
 ///     name: "orbit".into(), width: 1920, height: 1080, frame_rate: 30.0,
 ///     frames: vec![TrackedFrame {

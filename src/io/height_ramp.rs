@@ -1,14 +1,16 @@
-//! The one height ramp of the products: the range it spans ([`display_range`]), its colours
+//! The one height ramp of the products: the range it spans
+//! ([`display_range`](crate::method::raster::display_range)), its colours
 //! (viridis, [`VIRIDIS`], [`viridis`]) and its legend text ([`legend_text`]).
 //!
 //! `heightmap.qml` and `atoll.qgs`, the colours of `heightmap.png`, the colour bar of
 //! `report.html`, `report.json`'s `products.height_display_range_m` and `stac.json`'s
-//! `atoll:height_display_range_m` all take the range from [`display_range`], computed once per
+//! `atoll:height_display_range_m` all take the range from `display_range`, computed once per
 //! run, so a height has the same colour in every product and the legends state the same
 //! numbers.
 //!
 //! ```
-//! use atoll::io::height_ramp::{display_range, legend_text, viridis};
+//! use atoll::io::height_ramp::{legend_text, viridis};
+//! use atoll::method::raster::display_range;
 //! let heights: Vec<f32> = (0..=100).map(|i| i as f32 / 10.0).collect(); // 0.0 ..= 10.0 m
 //! let [lo, hi] = display_range(&heights).unwrap();
 //! assert_eq!([lo, hi], [f64::from(0.2f32), f64::from(9.8f32)]);
@@ -37,33 +39,6 @@ pub const VIRIDIS: [[u8; 3]; 17] = [
     [216, 226, 25],
     [253, 231, 37],
 ];
-
-/// The lower and upper quantile of the display range: the 2nd and 98th percentiles.
-pub const DISPLAY_QUANTILES: [f64; 2] = [0.02, 0.98];
-
-/// The height range the ramp spans, metres: the 2nd and 98th percentile of the finite heights
-/// (nearest rank), so a few floaters or noisy cells do not wash the island out; `None` when
-/// there is none. A single value `v` gives `[v, v + 1]` so the ramp still has a width.
-///
-/// ```
-/// let v: Vec<f32> = (0..=100).map(|i| i as f32).chain([f32::NAN, 1e4]).collect();
-/// // 0, 1, ..., 100 m and a 10 km spike: the spike does not stretch the range.
-/// assert_eq!(atoll::io::height_ramp::display_range(&v), Some([2.0, 99.0]));
-/// ```
-pub fn display_range(heights_m: &[f32]) -> Option<[f64; 2]> {
-    let mut v: Vec<f32> = heights_m
-        .iter()
-        .copied()
-        .filter(|x| x.is_finite())
-        .collect();
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_unstable_by(f32::total_cmp);
-    let at = |q: f64| f64::from(v[((q * (v.len() - 1) as f64).round() as usize).min(v.len() - 1)]);
-    let (lo, hi) = (at(DISPLAY_QUANTILES[0]), at(DISPLAY_QUANTILES[1]));
-    Some(if hi > lo { [lo, hi] } else { [lo, lo + 1.0] })
-}
 
 /// The ramp's colour at `t` (0 at the range's low end, 1 at its high end; clamped), linear
 /// between the [`VIRIDIS`] stops.
@@ -116,6 +91,7 @@ pub fn legend_text(range_m: [f64; 2], above_msl_m: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::method::raster::display_range;
 
     #[test]
     fn display_range_edges() {

@@ -73,7 +73,7 @@ pub struct HtmlReport {
     /// Height map preview as PNG bytes.
     pub heightmap_png: Option<Vec<u8>>,
     /// The height ramp's range, metres: the heights at its two ends
-    /// ([`crate::io::height_ramp::display_range`]).
+    /// ([`crate::method::raster::display_range`]).
     pub height_range_m: Option<[f64; 2]>,
     /// The height ramp's legend text ([`crate::io::height_ramp::legend_text`]), e.g.
     /// `"height above mean sea level (m), 1.05-13.24"`.

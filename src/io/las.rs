@@ -33,7 +33,7 @@
 //! assert_eq!(&bytes[..4], b"LASF");
 //! ```
 
-use crate::crs::{Crs, CrsError};
+use crate::method::crs::{Crs, CrsError};
 use las::point::Classification;
 use las::{Builder, Color, Point, Transform, Vector, Version, Vlr, Writer};
 use std::fmt::Debug;

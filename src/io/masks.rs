@@ -22,7 +22,7 @@ use std::sync::OnceLock;
 use png::{BitDepth, ColorType, Transformations};
 
 use crate::io::{InputError, InputErrorKind};
-use crate::mask::Mask;
+use crate::method::mask::Mask;
 
 /// Largest mask accepted, pixels (16384 × 8192); Google Earth Studio renders at most
 /// 4096 × 2304.
@@ -130,7 +130,7 @@ fn push_packed_row(row: &[u8], width: usize, bits: &mut Vec<bool>) {
 ///
 /// ```
 /// use atoll::io::masks::{read_mask, write_mask};
-/// use atoll::mask::Mask;
+/// use atoll::method::mask::Mask;
 /// let mask = Mask::new(3, 2, vec![true, false, false, false, false, true]).unwrap();
 /// let mut png = Vec::new();
 /// write_mask(&mut png, &mask).unwrap();
@@ -260,7 +260,7 @@ pub fn read_mask_file_with(path: &Path, t: MaskThreshold) -> Result<Mask, InputE
 /// use atoll::io::masks::{read_mask_size_file, write_mask};
 /// let dir = tempfile::tempdir().unwrap();
 /// let path = dir.path().join("frame_0001.png");
-/// write_mask(std::fs::File::create(&path).unwrap(), &atoll::mask::Mask::empty(1920, 1080))
+/// write_mask(std::fs::File::create(&path).unwrap(), &atoll::method::mask::Mask::empty(1920, 1080))
 ///     .unwrap();
 /// assert_eq!(read_mask_size_file(&path).unwrap(), (1920, 1080)); // pixels
 /// ```
@@ -282,7 +282,7 @@ pub fn read_mask_size_file(path: &Path) -> Result<(u32, u32), InputError> {
 ///
 /// ```
 /// use atoll::io::masks::write_mask;
-/// use atoll::mask::Mask;
+/// use atoll::method::mask::Mask;
 /// let mut png = Vec::new();
 /// write_mask(&mut png, &Mask::empty(640, 360)).unwrap();
 /// assert!(png.starts_with(b"\x89PNG") && png.len() < 1000); // bytes
@@ -353,12 +353,12 @@ pub(crate) fn natural_cmp(a: &str, b: &str) -> Ordering {
 }
 
 /// Mask files read one at a time, on demand, in the given order: the measurement's
-/// [`MaskSource`](crate::measure::MaskSource) for a folder of PNGs. Every mask must have the
+/// [`MaskSource`](crate::method::measure::MaskSource) for a folder of PNGs. Every mask must have the
 /// size of the first one; a mask of another size is an error naming it.
 ///
 /// ```no_run
 /// use atoll::io::masks::MaskFiles;
-/// use atoll::measure::MaskSource;
+/// use atoll::method::measure::MaskSource;
 /// let masks = MaskFiles::from_dir(std::path::Path::new("scene/masks")).unwrap();
 /// let first = masks.mask(0).unwrap(); // decoded only now
 /// # let _ = first;
@@ -475,7 +475,7 @@ impl MaskFiles {
             }
             _ => {
                 let (w, h, ids) = read_levels_file(&path)?;
-                Ok(crate::mask::instance::split_ids(&ids, w, h))
+                Ok(crate::method::mask::instance::split_ids(&ids, w, h))
             }
         }
     }
@@ -550,7 +550,7 @@ impl MaskFiles {
     }
 }
 
-impl crate::measure::MaskSource for MaskFiles {
+impl crate::method::measure::MaskSource for MaskFiles {
     fn len(&self) -> usize {
         match &self.layout {
             Layout::CocoAll(frames) => frames.len(),
@@ -583,7 +583,7 @@ impl crate::measure::MaskSource for MaskFiles {
         }
         let instances = self.instances(index)?;
         let size = self.first_size();
-        match crate::mask::instance::island_instance(&instances, prompt) {
+        match crate::method::mask::instance::island_instance(&instances, prompt) {
             Some(i) => Ok(instances
                 .into_iter()
                 .nth(i)

@@ -11,11 +11,11 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Matrix4};
 
-use crate::camera::Pose;
-use crate::cloud::PointCloud;
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::ply::{read_ply_file, write_ply};
 use crate::io::{InputError, InputErrorKind};
+use crate::method::camera::Pose;
+use crate::method::cloud::PointCloud;
 
 /// Camera poses file name inside a reconstruction folder.
 pub const POSES_FILE: &str = "camera_poses.txt";
@@ -249,7 +249,7 @@ fn check_rotation(line: usize, m: &Matrix3<f64>) -> Result<(), PosesError> {
 /// in shortest round-trip notation (reads back bit for bit).
 ///
 /// ```
-/// use atoll::camera::Pose;
+/// use atoll::method::camera::Pose;
 /// use atoll::io::pilong::{read_poses, write_poses};
 /// use nalgebra::{Matrix3, Vector3};
 /// let pose = Pose { rotation: Matrix3::identity() * 0.1, centre: Vector3::new(1.0, -2.5, 1e-7) };
@@ -309,8 +309,8 @@ fn open(path: &Path) -> Result<BufReader<File>, InputError> {
 /// `intrinsic.txt` (one line per pose). Errors name the file at fault.
 ///
 /// ```
-/// use atoll::camera::Pose;
-/// use atoll::cloud::PointCloud;
+/// use atoll::method::camera::Pose;
+/// use atoll::method::cloud::PointCloud;
 /// use atoll::io::pilong::{read_reconstruction_dir, write_reconstruction_dir, Reconstruction};
 /// let dir = tempfile::tempdir().unwrap();
 /// let rec = Reconstruction {
@@ -357,8 +357,8 @@ pub fn read_reconstruction_dir(dir: &Path) -> Result<Reconstruction, InputError>
 /// The same reconstruction always gives the same bytes.
 ///
 /// ```
-/// # use atoll::camera::Pose;
-/// # use atoll::cloud::PointCloud;
+/// # use atoll::method::camera::Pose;
+/// # use atoll::method::cloud::PointCloud;
 /// # use atoll::io::pilong::{write_reconstruction_dir, Reconstruction};
 /// let dir = tempfile::tempdir().unwrap();
 /// let rec = Reconstruction {

@@ -14,8 +14,8 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
-use crate::cloud::PointCloud;
 use crate::io::InputError;
+use crate::method::cloud::PointCloud;
 
 mod general;
 mod write;
@@ -485,7 +485,7 @@ pub fn read_ply<R: BufRead>(mut r: R) -> Result<PointCloud, PlyError> {
 /// the header's counts are checked against the file length first). Errors name the path.
 ///
 /// ```
-/// use atoll::cloud::PointCloud;
+/// use atoll::method::cloud::PointCloud;
 /// use atoll::io::ply::{read_ply_file, write_ply};
 /// let dir = tempfile::tempdir().unwrap();
 /// let path = dir.path().join("cloud.ply");

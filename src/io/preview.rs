@@ -1,8 +1,8 @@
 //! PNG previews of the raster products: the height map in the products' height ramp (viridis
-//! over [`crate::io::height_ramp::display_range`], north up, nodata transparent) and the
+//! over [`crate::method::raster::display_range`], north up, nodata transparent) and the
 //! orthophoto as RGB or RGBA (transparent outside the island).
 
-use crate::raster::Raster;
+use crate::method::raster::Raster;
 
 /// Why a preview could not be encoded.
 #[derive(Debug, thiserror::Error)]
@@ -30,7 +30,7 @@ pub enum PreviewError {
 ///
 /// ```
 /// use atoll::io::preview::heightmap_png;
-/// use atoll::raster::{GridSpec, Raster};
+/// use atoll::method::raster::{GridSpec, Raster};
 /// let spec = GridSpec { origin_x_m: 0.0, origin_y_m: 0.0, cell_size_m: 1.0, cols: 2, rows: 1 };
 /// let png = heightmap_png(&Raster { spec, data: vec![0.0, f32::NAN] }, [0.0, 1.0]).unwrap();
 /// assert_eq!(&png[1..4], b"PNG");
@@ -92,7 +92,7 @@ fn png_size<T>(r: &Raster<T>) -> Result<(u32, u32), PreviewError> {
 ///
 /// ```
 /// use atoll::io::preview::rgb_png;
-/// use atoll::raster::{GridSpec, Raster};
+/// use atoll::method::raster::{GridSpec, Raster};
 /// let spec = GridSpec { origin_x_m: 0.0, origin_y_m: 0.0, cell_size_m: 1.0, cols: 2, rows: 1 };
 /// let png = rgb_png(&Raster { spec, data: vec![[255, 0, 0], [0, 0, 0]] }).unwrap();
 /// assert_eq!(&png[1..4], b"PNG");
@@ -115,7 +115,7 @@ pub fn rgb_png(rgb: &Raster<[u8; 3]>) -> Result<Vec<u8>, PreviewError> {
 ///
 /// ```
 /// use atoll::io::preview::rgba_png;
-/// use atoll::raster::{GridSpec, Raster};
+/// use atoll::method::raster::{GridSpec, Raster};
 /// let spec = GridSpec { origin_x_m: 0.0, origin_y_m: 0.0, cell_size_m: 1.0, cols: 2, rows: 1 };
 /// let inside = Raster { spec, data: vec![1u8, 0] };
 /// let png = rgba_png(&Raster { spec, data: vec![[255, 0, 0], [0, 0, 0]] }, &inside).unwrap();
@@ -148,7 +148,7 @@ pub fn rgba_png(rgb: &Raster<[u8; 3]>, opaque: &Raster<u8>) -> Result<Vec<u8>, P
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::raster::GridSpec;
+    use crate::method::raster::GridSpec;
 
     #[test]
     fn ramp_colours_flip_and_transparency() {

@@ -6,7 +6,6 @@
 //! [`StagedOutput`]. Nothing is computed here: every figure comes from the [`Measurement`] and
 //! the [`Products`].
 
-use crate::georef::Products;
 use crate::io::coastline_geojson::{
     write_coastline_geojson, CoastlineCollectionMeta, CoastlineFeature, CoastlineGeojsonConfig,
 };
@@ -25,7 +24,8 @@ use crate::io::stac::{
     rfc3339_utc, self_link, sha256, write_stac_item, RasterBand, StacAsset, StacItem,
 };
 use crate::io::world_file::{write_pam_srs, write_world_file};
-use crate::measure::Measurement;
+use crate::method::georef::Products;
+use crate::method::measure::Measurement;
 use crate::ATOLL_VERSION;
 use geo::CoordsIter;
 use project::write_qgis;

@@ -7,7 +7,7 @@
 //! CRS and the project CRS (the products' UTM zone), and opens zoomed to the rasters.
 //!
 //! - `heightmap.qml`: a pseudocolour ramp (viridis) over the products' one height range
-//!   ([`crate::io::height_ramp::display_range`], the 2nd to 98th percentile of the cells), so a
+//!   ([`crate::method::raster::display_range`], the 2nd to 98th percentile of the cells), so a
 //!   few spikes do not wash the island out;
 //! - `orthophoto.qml`: red, green and blue stretched from the bands' 2nd to 98th percentile
 //!   inside the island ([`rgb_stretch`]), alpha from band 4;
@@ -43,8 +43,8 @@
 
 pub mod layout;
 
-use crate::crs::{Crs, CrsError};
 use crate::io::height_ramp::VIRIDIS;
+use crate::method::crs::{Crs, CrsError};
 use std::fmt::Write as _;
 use std::io::Write;
 
@@ -406,7 +406,7 @@ fn qml(style: Style) -> String {
 }
 
 /// `heightmap.qml`: a pseudocolour ramp (viridis) over `[lo, hi]` metres (see
-/// [`crate::io::height_ramp::display_range`]).
+/// [`crate::method::raster::display_range`]).
 ///
 /// ```
 /// assert!(atoll::io::qgis::heightmap_qml([0.5, 9.0]).contains("minimumValue=\"0.5\""));

@@ -17,7 +17,7 @@
 mod gpkg;
 mod shp;
 
-use crate::crs::{Crs, CrsError};
+use crate::method::crs::{Crs, CrsError};
 use geo::{Coord, LineString, MultiPolygon, Polygon};
 use std::path::{Path, PathBuf};
 

@@ -5,10 +5,10 @@
 //! caller knows of the inputs and timings. Areas are m² in local ENU (planar, horizontal),
 //! lengths metres.
 
-use crate::georef::headline::Headline;
-use crate::georef::Products;
-use crate::measure::{Measurement, StageTimings};
-use crate::vote::{VoteConfig, VoteRule, ZBufferCell};
+use crate::method::georef::headline::Headline;
+use crate::method::georef::Products;
+use crate::method::measure::{Measurement, StageTimings};
+use crate::method::vote::{VoteConfig, VoteRule, ZBufferCell};
 use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
 
@@ -177,9 +177,9 @@ pub struct CoastlineReport {
     /// Largest vertex displacement by smoothing, metres.
     pub smoothing_max_displacement_m: f64,
     /// Every hole and separate part the trace gave, and whether it stands.
-    pub rings: Vec<crate::coastline::RingVerdict>,
+    pub rings: Vec<crate::method::coastline::RingVerdict>,
     /// What re-deciding the shore band by the masks did (`None`: not run).
-    pub shore: Option<crate::shore::ShoreReport>,
+    pub shore: Option<crate::method::shore::ShoreReport>,
 }
 
 /// Geodesic figures of the WGS 84 polygons.
@@ -222,7 +222,7 @@ pub struct ProductsReport {
     /// their points voted island by enough of the frames that see it).
     pub cells_color_from_neighbours: usize,
     /// The smoothing of `heightmap.tif` (the raw cells are `heightmap_raw.tif`; `None`: off).
-    pub height_smoothing: Option<crate::georef::rasters::smooth::HeightSmoothing>,
+    pub height_smoothing: Option<crate::method::georef::rasters::smooth::HeightSmoothing>,
     /// Floaters and isolated points removed from the island points before the rasters and
     /// `island.laz` (`None`: removal off).
     pub outliers: Option<OutliersReport>,
@@ -231,7 +231,7 @@ pub struct ProductsReport {
     pub files: Vec<String>,
 }
 
-/// The statistical outlier removal on the island points ([`crate::cloud::outliers`]).
+/// The statistical outlier removal on the island points ([`crate::method::cloud::outliers`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct OutliersReport {
     /// Method, in words.
@@ -258,7 +258,7 @@ impl ProductsReport {
             crs: format!("EPSG:{}", p.epsg()),
             crs_name: p.crs().name(),
             utm_zone: match p.crs() {
-                crate::crs::Crs::Utm(zone) => Some(zone.name()),
+                crate::method::crs::Crs::Utm(zone) => Some(zone.name()),
                 _ => None,
             },
             cell_size_m: g.cell_size_m,
@@ -299,9 +299,9 @@ fn finite_or_zero(v: f64) -> f64 {
 impl CoastlineReport {
     /// The report of a traced coastline.
     pub fn new(
-        c: &crate::coastline::Coastline,
-        rings: &[crate::coastline::RingVerdict],
-        shore: Option<&crate::shore::ShoreReport>,
+        c: &crate::method::coastline::Coastline,
+        rings: &[crate::method::coastline::RingVerdict],
+        shore: Option<&crate::method::shore::ShoreReport>,
     ) -> CoastlineReport {
         CoastlineReport {
             islands: c.islands.len(),
@@ -349,9 +349,9 @@ pub struct Report {
     pub area_interval_m2: [f64; 2],
     /// The interval of the shore's area and its parts (frames, segmentation, sea level), when
     /// `area_method` is "shore".
-    pub shore_interval: Option<crate::shore::ShoreInterval>,
+    pub shore_interval: Option<crate::method::shore::ShoreInterval>,
     /// The interval of `area_points_m2`: sampling, alignment scale and segmentation together.
-    pub interval: crate::interval::AreaInterval,
+    pub interval: crate::method::interval::AreaInterval,
     /// The paper's estimate exactly as published (votes ≥ 3, s = max(2·d_avg, 0.05 m)), m².
     pub area_paper_m2: f64,
     /// The paper's cell size s, metres.
@@ -369,9 +369,9 @@ pub struct Report {
     /// The voting.
     pub voting: VotingReport,
     /// The cross-checks of tracking and reconstruction.
-    pub consistency: crate::consistency::Consistency,
+    pub consistency: crate::method::consistency::Consistency,
     /// The drift correction: per-frame residuals before and after, and how far points moved.
-    pub drift: crate::drift::DriftReport,
+    pub drift: crate::method::drift::DriftReport,
     /// ENU origin.
     pub origin: OriginReport,
     /// Seconds per stage.
@@ -380,16 +380,16 @@ pub struct Report {
     pub inputs: Inputs,
     /// The sea level the shore's probes and the heights used, the GES datum and the observed
     /// sea beside each other, when products were made.
-    pub sea_level: Option<crate::georef::SeaLevel>,
+    pub sea_level: Option<crate::method::georef::SeaLevel>,
     /// The point the orbit looks at, ENU metres: the island measured is the one that holds it.
     pub orbit_centre_enu_m: Option<[f64; 2]>,
     /// Other islands and the mainland's edge the masks also call island, left out of `area_m2`
     /// and every coastline product (empty when none, or when kept on request).
-    pub neighbours: Vec<crate::georef::Neighbour>,
+    pub neighbours: Vec<crate::method::georef::Neighbour>,
     /// Frames whose masks disagree with the other frames' through the cloud (a failed
     /// segmentation, a frame of another take), left out of the shore's vote: each with the share
     /// of the island points it sees that its mask calls sea.
-    pub masks_left_out: Vec<crate::consistency::frames::FrameAgreement>,
+    pub masks_left_out: Vec<crate::method::consistency::frames::FrameAgreement>,
     /// The coastline, when products were made.
     pub coastline: Option<CoastlineReport>,
     /// Geodesic area and perimeter of the WGS 84 coastline, when products were made.

@@ -7,7 +7,7 @@
 //! Lines: pixel width (A), rotation (D = 0), rotation (B = 0), pixel height (E, negative: rows go
 //! south), then the easting (C) and northing (F) of the centre of the upper-left pixel, metres.
 
-use crate::raster::GridSpec;
+use crate::method::raster::GridSpec;
 use std::io::Write;
 
 /// Writes the world file of a north-up picture of `grid` (first image row = northern-most grid
@@ -15,7 +15,7 @@ use std::io::Write;
 ///
 /// ```
 /// use atoll::io::world_file::write_world_file;
-/// use atoll::raster::GridSpec;
+/// use atoll::method::raster::GridSpec;
 /// // 2 m cells, south-west corner at (580000, 4504000) in UTM 18N metres, 3 rows.
 /// let grid = GridSpec { origin_x_m: 580_000.0, origin_y_m: 4_504_000.0, cell_size_m: 2.0, cols: 4, rows: 3 };
 /// let mut out = Vec::new();
@@ -33,12 +33,12 @@ pub fn write_world_file<W: Write>(mut w: W, grid: &GridSpec) -> std::io::Result<
 }
 
 /// Writes GDAL's auxiliary file (`NAME.png.aux.xml`, a PAM dataset) naming the CRS of the
-/// picture beside it by its WKT (`wkt`, e.g. [`crate::crs::Crs::wkt`]), easting then northing.
+/// picture beside it by its WKT (`wkt`, e.g. [`crate::method::crs::Crs::wkt`]), easting then northing.
 /// The world file places the picture; this file holds nothing else, so GDAL takes the
 /// geotransform from the world file and the CRS from here.
 ///
 /// ```
-/// use atoll::crs::Crs;
+/// use atoll::method::crs::Crs;
 /// use atoll::io::world_file::write_pam_srs;
 /// let mut out = Vec::new();
 /// write_pam_srs(&mut out, &Crs::from_epsg(32618).unwrap().wkt()).unwrap(); // WGS 84 / UTM 18N

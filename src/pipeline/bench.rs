@@ -15,8 +15,8 @@
 use crate::io::outline::{read_outline_file, OutlineFileError};
 use crate::io::output::{OutputError, StagedFolder};
 use crate::io::{pilong, ply, InputError};
+use crate::method::stage::Stage;
 use crate::pipeline::{measure_scene, RunConfig, RunError, RunObserver, ScenePaths};
-use crate::stage::Stage;
 use crate::synth::{model_height, write_scene, SynthConfig, SynthError};
 use rand::{Rng, SeedableRng};
 use std::fmt::Write as _;

@@ -1,13 +1,13 @@
 //! `atoll compare` as one library call: a measured coastline against an official outline →
 //! `comparison.json` and `comparison.html` (with an SVG overlay figure), added to a folder.
 
-use crate::compare::{
-    compare, overlay_svg, CompareConfig, CompareError, Comparison, Outline, OverlayStyle,
-};
-use crate::geodesy::{lonlat_polygon_to_enu, LocalFrame};
 use crate::io::outline::{read_outline_file, OutlineFileError};
 use crate::io::output::{OutputError, ReplacePolicy, StagedOutput};
 use crate::io::reference::{read_reference_file, ReferenceFileError, ReferenceOptions};
+use crate::method::compare::{
+    compare, overlay_svg, CompareConfig, CompareError, Comparison, Outline, OverlayStyle,
+};
+use crate::method::geodesy::{lonlat_polygon_to_enu, LocalFrame};
 use geo::MultiPolygon;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -125,7 +125,7 @@ fn page(file: &ComparisonFile<'_>, svg: &str) -> String {
 /// A refused comparison writes nothing.
 ///
 /// ```no_run
-/// use atoll::compare::CompareConfig;
+/// use atoll::method::compare::CompareConfig;
 /// use atoll::io::output::ReplacePolicy;
 /// use atoll::io::reference::ReferenceOptions;
 /// use atoll::pipeline::compare::compare_to;

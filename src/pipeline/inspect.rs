@@ -2,11 +2,6 @@
 //! tracking export, a Pi-Long folder, a whole scene folder), read it with the `io` readers and
 //! summarise it with [`crate::inspect`].
 
-use crate::camera::{orbit_centre, Camera};
-use crate::consistency::polarity::{check_polarity, mask_shape};
-use crate::consistency::ConsistencyConfig;
-use crate::geodesy::Geodetic;
-use crate::geodesy::LocalFrame;
 use crate::inspect::{
     orbit_warnings, scene_checks, summarize_orbit, summarize_reconstruction, InspectedKind,
     Inspection, MasksSummary, OrbitInput, PoiSource, ProjectInfo, SceneParts, Span,
@@ -16,7 +11,12 @@ use crate::io::ges::{read_tracking_file, Tracking};
 use crate::io::masks::{MaskFiles, MaskKind};
 use crate::io::pilong::{read_reconstruction_dir, Reconstruction, POSES_FILE};
 use crate::io::InputError;
-use crate::measure::{enu_cameras, mean_origin, MaskSource, TrackedCamera};
+use crate::method::camera::{orbit_centre, Camera};
+use crate::method::consistency::polarity::{check_polarity, mask_shape};
+use crate::method::consistency::ConsistencyConfig;
+use crate::method::geodesy::Geodetic;
+use crate::method::geodesy::LocalFrame;
+use crate::method::measure::{enu_cameras, mean_origin, MaskSource, TrackedCamera};
 use std::path::{Path, PathBuf};
 
 /// The tracking export inside a scene folder.
@@ -56,7 +56,7 @@ pub enum InspectError {
 /// Inspects `path` (see the module doc); `config` gives the thresholds of the scene checks.
 ///
 /// ```
-/// use atoll::consistency::ConsistencyConfig;
+/// use atoll::method::consistency::ConsistencyConfig;
 /// use atoll::inspect::InspectedKind;
 /// use atoll::pipeline::inspect::inspect_path;
 /// let found = inspect_path("samples/liberty".as_ref(), &ConsistencyConfig::default()).unwrap();

@@ -4,9 +4,6 @@
 //! from `io` comes from here, before anything is measured.
 
 use super::{scene, RunConfig, RunError, ScenePaths};
-use crate::camera::Pose;
-use crate::cloud::PointCloud;
-use crate::consistency::project::ProjectMatch;
 use crate::io::ges;
 use crate::io::masks::{self, MaskFiles};
 use crate::io::pilong::{self, CLOUD_FILE, INTRINSICS_FILE, POSES_FILE};
@@ -14,7 +11,10 @@ use crate::io::report::{
     read_inference, InferenceRecord, InferenceReport, InputInfo, Inputs, INFERENCE_FILE,
 };
 use crate::io::shown::shown_path;
-use crate::measure::TrackedCamera;
+use crate::method::camera::Pose;
+use crate::method::cloud::PointCloud;
+use crate::method::consistency::project::ProjectMatch;
+use crate::method::measure::TrackedCamera;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -67,7 +67,7 @@ impl LoadedScene {
             &config.measure.consistency.project,
         );
         if let Some((path, found)) = &project {
-            crate::consistency::project::check_project(found).map_err(|source| {
+            crate::method::consistency::project::check_project(found).map_err(|source| {
                 RunError::TrackingShifted {
                     tracking: paths.tracking.clone(),
                     project: path.clone(),
@@ -147,7 +147,7 @@ fn check_mask_aspect(
         // Decoding it reports the size limit, naming the file.
         return Ok(());
     }
-    if !crate::consistency::aspect_matches((w_m, h_m), render) {
+    if !crate::method::consistency::aspect_matches((w_m, h_m), render) {
         return Err(RunError::MaskAspect {
             mask: first.to_path_buf(),
             mask_width: w_m,

@@ -4,7 +4,6 @@
 //! `inference.json` with the family, each frame's prompt and score.
 
 use super::segment::{mask_names, SegmentRunError};
-use crate::geodesy::LocalFrame;
 use crate::infer::{InferError, PromptedSegmenter, SessionConfig};
 use crate::io::frames::{frames_size, list_frames, read_frame, FrameError};
 use crate::io::ges::read_tracking_file;
@@ -13,9 +12,10 @@ use crate::io::output::{OutputError, StagedOutput};
 use crate::io::report::{InferenceRecord, PromptedFrame, PromptedRecord};
 use crate::io::shown::shown_path;
 use crate::io::InputError;
+use crate::method::geodesy::LocalFrame;
+use crate::method::prompt::PromptError;
+use crate::method::prompt::{best_candidate, frame_prompts, grid_to_mask, GridCover, PromptConfig};
 use crate::pipeline::{commit_model_run, ModelRun};
-use crate::prompt::PromptError;
-use crate::prompt::{best_candidate, frame_prompts, grid_to_mask, GridCover, PromptConfig};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

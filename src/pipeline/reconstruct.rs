@@ -1,20 +1,20 @@
 //! `atoll reconstruct` as one library call: a Pi3-style or VGGT ONNX model run on overlapping chunks of
-//! frames, the chunks merged into one similarity frame ([`crate::reconstruct`]), written as the
+//! frames, the chunks merged into one similarity frame ([`crate::method::reconstruct`]), written as the
 //! Pi-Long folder that [`super::measure_scene`] reads.
 
-use crate::camera::Pose;
-use crate::cloud::PointCloud;
 use crate::infer::{InferError, ModelKind, Reconstructor, SessionConfig};
 use crate::io::frames::{frames_size, list_frames, read_frame, to_tensor, FrameError, FrameTensor};
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::pilong::{write_reconstruction, Reconstruction};
 use crate::io::ply::write_ply;
 use crate::io::report::{ChunkRecord, InferenceRecord};
-use crate::pipeline::{commit_model_run, ModelRun};
-use crate::reconstruct::{
+use crate::method::camera::Pose;
+use crate::method::cloud::PointCloud;
+use crate::method::reconstruct::{
     estimate_intrinsics, model_input_size, plan_chunks, select_points, ChunkMerger, ChunkPlan,
     ChunkPrediction, CloudConfig, MergeConfig, MergeError, MergeStep,
 };
+use crate::pipeline::{commit_model_run, ModelRun};
 use crate::setting::{check, ConfigError, Setting};
 use std::ops::Range;
 use std::path::Path;

@@ -1,10 +1,10 @@
 //! A scene folder as `atoll run` and `atoll atlas` take it: `footage/` (the GES tracking export,
 //! optionally frames), `reconstruction/` and `masks/`.
 
-use crate::consistency::project::{match_project, ProjectCheckConfig, ProjectMatch};
 use crate::io::frames::FRAME_EXTENSIONS;
 use crate::io::ges::Tracking;
 use crate::io::pilong::POSES_FILE;
+use crate::method::consistency::project::{match_project, ProjectCheckConfig, ProjectMatch};
 use std::path::{Path, PathBuf};
 
 /// A scene folder that is not laid out as one.
@@ -216,7 +216,7 @@ pub fn find_project(tracking: &Path) -> Option<PathBuf> {
 
 /// Compares `tracking` with the project beside its file (see [`find_project`]): `None` when
 /// there is none, or it cannot be read (a warning says so). The caller refuses a shift
-/// ([`crate::consistency::project::check_project`]); a project that fits at no shift is warned
+/// ([`crate::method::consistency::project::check_project`]); a project that fits at no shift is warned
 /// about here.
 pub fn match_tracking_project(
     tracking_path: &Path,

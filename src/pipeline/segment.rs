@@ -6,8 +6,8 @@ use crate::io::frames::{frames_size, list_frames, read_frame, to_tensor, FrameEr
 use crate::io::masks::write_mask;
 use crate::io::output::{OutputError, StagedOutput};
 use crate::io::report::InferenceRecord;
+use crate::method::segment::{logits_to_mask, SegmentConfig, SegmentError};
 use crate::pipeline::{commit_model_run, ModelRun};
-use crate::segment::{logits_to_mask, SegmentConfig, SegmentError};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -8,8 +8,8 @@ use super::scene::{find_tracking, input_source, InputSource, SceneError, SceneIn
 use super::segment::{segment_folder, SegmentRunError};
 use super::ScenePaths;
 use crate::infer::SessionConfig;
-use crate::prompt::PromptConfig;
-use crate::segment::SegmentConfig;
+use crate::method::prompt::PromptConfig;
+use crate::method::segment::SegmentConfig;
 use std::path::{Path, PathBuf};
 
 /// How a run makes the inputs a scene lacks from its frames.

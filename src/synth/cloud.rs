@@ -11,8 +11,8 @@ use super::truth::PointStats;
 use super::world::Label;
 use super::world::World;
 use super::ReconstructionConfig;
-use crate::align::Sim3;
-use crate::camera::Camera;
+use crate::method::align::Sim3;
+use crate::method::camera::Camera;
 use nalgebra::{Rotation3, Vector3};
 use rand::Rng;
 
@@ -109,7 +109,7 @@ pub struct PointmapSetup<'a> {
 /// ```
 /// use atoll::synth::{build_world, plan_orbit, OrbitConfig, ReconstructionConfig, WorldConfig};
 /// use atoll::synth::cloud::{reconstruct_frame, PointmapSetup};
-/// use atoll::align::Sim3;
+/// use atoll::method::align::Sim3;
 /// use geo::{polygon, MultiPolygon};
 /// let sq = polygon![(x: -74.046, y: 40.688), (x: -74.0434, y: 40.688),
 ///                   (x: -74.0434, y: 40.690), (x: -74.046, y: 40.690)];

@@ -5,7 +5,7 @@ use super::cloud::{reconstruct_frame, PointmapSetup};
 use super::masks::{render_frame, PixelClass};
 use super::raycast::cast;
 use super::*;
-use crate::align::Sim3;
+use crate::method::align::Sim3;
 use geo::{polygon, Contains, MultiPolygon, Point};
 use nalgebra::Vector3;
 

@@ -3,8 +3,8 @@
 
 use super::world::World;
 use super::{OrbitConfig, OrbitMode, SynthError};
-use crate::camera::{Camera, Intrinsics};
-use crate::plan::framing::{closest_framing, ring_cameras};
+use crate::method::camera::{Camera, Intrinsics};
+use crate::method::plan::framing::{closest_framing, ring_cameras};
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -34,9 +34,9 @@ pub struct OrbitGeometry {
     pub altitude_range_m: [f64; 2],
 }
 
-/// The look-at rotation (re-exported from [`crate::plan::framing`], where the framing shared
+/// The look-at rotation (re-exported from [`crate::method::plan::framing`], where the framing shared
 /// with `atoll plan` lives).
-pub use crate::plan::framing::look_at;
+pub use crate::method::plan::framing::look_at;
 
 /// Altitude factor of frame `i` of `n` (relative to the base height above the target).
 fn altitude_factor(mode: OrbitMode, variation: f64, i: usize, n: usize) -> f64 {
@@ -158,7 +158,7 @@ fn auto_distance(world: &World, cfg: &OrbitConfig, target: &Vector3<f64>, tilt: 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::framing::worst_extent;
+    use crate::method::plan::framing::worst_extent;
     use crate::synth::{build_world, WorldConfig};
     use geo::{polygon, MultiPolygon};
     use nalgebra::Matrix3;

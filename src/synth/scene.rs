@@ -18,11 +18,11 @@ use super::masks::{noisy_mask, render_frame};
 use super::noise::{rng_for, Stream};
 use super::truth::{random_similarity, Areas, NeighbourTruth, PointStats, Truth};
 use super::{build_world, model_height, plan_orbit, Orbit, SynthConfig, SynthError, World};
-use crate::align::Sim3;
-use crate::cloud::PointCloud;
 use crate::io::ges::{matrix_to_euler_xyz_deg, write_tracking, TrackedFrame, Tracking};
 use crate::io::pilong::{write_reconstruction_dir, Reconstruction};
-use crate::mask::Mask;
+use crate::method::align::Sim3;
+use crate::method::cloud::PointCloud;
+use crate::method::mask::Mask;
 use geo::orient::{Direction, Orient};
 use geo::{GeodesicArea, MultiPolygon};
 use nalgebra::Vector3;
@@ -495,8 +495,8 @@ fn write_rgb_png<W: Write>(w: W, width: u32, height: u32, rgb: &[[u8; 3]]) -> st
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geodesy::LocalFrame;
     use crate::io::ges::read_tracking;
+    use crate::method::geodesy::LocalFrame;
     use crate::synth::OrbitConfig;
     use geo::polygon;
 

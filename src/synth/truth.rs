@@ -2,8 +2,8 @@
 
 use super::orbit::OrbitGeometry;
 use super::SynthConfig;
-use crate::align::Sim3;
-use crate::geodesy::Geodetic;
+use crate::method::align::Sim3;
+use crate::method::geodesy::Geodetic;
 use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3, Vector4};
 use rand::Rng;
 use serde::Serialize;

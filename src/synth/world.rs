@@ -12,7 +12,7 @@ use super::edt::squared_distance_to;
 use super::noise::{rng_for, Stream, ValueNoise};
 use super::surroundings::{place_neighbour, Mainland, Neighbour};
 use super::{SynthError, WorldConfig};
-use crate::geodesy::{Geodetic, LocalFrame};
+use crate::method::geodesy::{Geodetic, LocalFrame};
 use geo::{Area, BoundingRect, Centroid, Coord, LineString, MultiPolygon, Polygon, Rect};
 use nalgebra::Vector3;
 use rand::Rng;

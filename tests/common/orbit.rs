@@ -3,8 +3,8 @@
 //! tests/onnx.rs and tests/sam.rs.
 
 use super::{read_json, repo_root};
-use atoll::geodesy::{Geodetic, LocalFrame};
 use atoll::io::ges::{matrix_to_euler_xyz_deg, write_tracking, TrackedFrame, Tracking};
+use atoll::method::geodesy::{Geodetic, LocalFrame};
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,5 @@
 use super::*;
-use crate::plan::{plan_orbit, PlanConfig, Site};
+use crate::method::plan::{plan_orbit, PlanConfig, Site};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

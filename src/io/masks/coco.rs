@@ -7,7 +7,7 @@
 //! every frame (COCO results with `image_id`, a COCO dataset with `images` and `annotations`, or
 //! an object keyed by frame name); [`read_coco_frames`] returns the instances of each frame.
 
-use crate::mask::Mask;
+use crate::method::mask::Mask;
 use serde_json::Value;
 
 /// Why a COCO mask file could not be read.

@@ -5,7 +5,7 @@
 //! `v` is `257·v`; alpha is ignored). [`MaskThreshold`] turns levels into island flags.
 
 use super::MaskError;
-use crate::mask::Mask;
+use crate::method::mask::Mask;
 use std::io::{BufRead, Seek};
 
 /// How a mask's pixel levels become island flags.

@@ -339,7 +339,7 @@ fn folder_listing_and_files() {
 
 #[test]
 fn a_mask_of_another_size_than_the_first_is_an_error_naming_it() {
-    use crate::measure::MaskSource;
+    use crate::method::measure::MaskSource;
     let dir = tempfile::tempdir().unwrap();
     for (name, (w, h)) in [("f1.png", (8, 4)), ("f2.png", (8, 4)), ("f3.png", (4, 8))] {
         let file = File::create(dir.path().join(name)).unwrap();

@@ -3,14 +3,14 @@
 
 use std::io::Write;
 
-use crate::cloud::PointCloud;
+use crate::method::cloud::PointCloud;
 
 /// Writes `cloud` as binary little endian PLY: `float x, y, z`, plus `uchar red, green, blue`
 /// when it has colours (Pi-Long's layout). The same cloud always gives the same bytes.
 /// Fails with `InvalidInput` when the colours do not match the positions in number.
 ///
 /// ```
-/// use atoll::cloud::PointCloud;
+/// use atoll::method::cloud::PointCloud;
 /// use atoll::io::ply::{read_ply, write_ply};
 /// let cloud = PointCloud { positions: vec![[0.5, -1.0, 2.0]], colors: None };
 /// let mut bytes = Vec::new();

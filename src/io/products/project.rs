@@ -1,7 +1,6 @@
 //! The QGIS side of the products: the styles beside the layers and the project `atoll.qgs`.
 
 use super::{ProductsMeta, WriteProductsError, WrittenProducts};
-use crate::georef::Products;
 use crate::io::height_ramp::legend_text;
 use crate::io::las::height_words;
 use crate::io::output::StagedOutput;
@@ -9,6 +8,7 @@ use crate::io::qgis::{
     coastline_qml, footprint_qml, heightmap_qml, orthophoto_qml, rgb_stretch, write_project,
     ProjectLayer, QgisProject, Style,
 };
+use crate::method::georef::Products;
 use crate::ATOLL_VERSION;
 
 /// The orthophoto's stretch: the bands' 2nd to 98th percentile inside the island.

@@ -7,7 +7,7 @@
 //! WKB, read with the `wkb` crate.
 
 use super::{RawFeature, ReferenceError};
-use crate::crs::Crs;
+use crate::method::crs::Crs;
 use geo::{Coord, LineString, Polygon};
 use geo_traits::{
     CoordTrait, GeometryTrait, GeometryType, LineStringTrait, MultiPolygonTrait, PolygonTrait,

@@ -1,7 +1,7 @@
 //! ESRI Shapefile polygons and attributes, through the `shapefile` crate.
 
 use super::{RawFeature, ReferenceError};
-use crate::crs::Crs;
+use crate::method::crs::Crs;
 use geo::{Contains, Coord, LineString, Point, Polygon};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek};

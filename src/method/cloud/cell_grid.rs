@@ -1,0 +1,414 @@
+//! Exact nearest-other-point distances of every point of a 2-d set, on a uniform grid of cells,
+//! for the mean spacing of the area rule ([`crate::method::area::mean_nn_spacing_m`]).
+//!
+//! Why a grid beside the k-d tree of [`crate::method::cloud::kdtree`]: the area stage takes the mean
+//! spacing of four island point sets (the paper's, the headline's and the two rule bounds') of
+//! about a million points each. On one core, through the tree (its median splits, then a descent
+//! from the root per point) a set of the 10 M-point bench scene took 0.37 s; sorted by cell, with
+//! a search of the 3 × 3 cells around each point, it takes 0.16-0.19 s (docs/performance.md).
+//! The grid alone goes quadratic where many points share a cell (dense clusters, exact copies)
+//! and slow where a point is far from every other, so both cases go to the tree: the whole set
+//! when the cells are crowded, and single points when their search would compare more than
+//! [`MAX_SCANNED`] points. Either way every distance is the exact minimum, computed as the tree
+//! computes it.
+
+use crate::method::cloud::kdtree::{for_each_k_nearest, KdTree};
+use rayon::prelude::*;
+use std::sync::OnceLock;
+
+/// Mean points per cell of the bounding box the cell size aims at.
+const POINTS_PER_CELL: f64 = 2.0;
+
+/// Above this mean of the squared cell counts per point the cells are too crowded (a point
+/// compares itself with about nine cells' worth of points) and the tree takes the whole set.
+const MAX_CROWDING: f64 = 48.0;
+
+/// At most this many cells a point when the cells are refined to the occupied part of the box.
+const MAX_CELLS_PER_POINT: f64 = 8.0;
+
+/// Points a single search may compare before the tree takes that point (a stray far from every
+/// other point, or one beside a crowd).
+pub const MAX_SCANNED: usize = 1 << 14;
+
+/// Every this many points are counted to choose the cell size.
+const SAMPLE_STRIDE: usize = 16;
+
+/// Points per parallel task.
+const CHUNK: usize = 4096;
+
+/// Relative margin on a square's lower bound, far above the rounding of cell assignment and of
+/// squared distances, so that stopping early never loses a nearer point.
+const BOUND_SLACK: f64 = 1e-9;
+
+/// Squared distance from every point to its nearest other point, in input order, in the points'
+/// units squared (m² for local ENU metres): 0 for a point with an exact copy, infinite for a
+/// lone point. Coordinates must be finite.
+///
+/// ```
+/// use atoll::method::cloud::cell_grid::nearest_other_sq;
+/// // Three points on the east axis, local ENU metres: 1 m, 1 m and 3 m from their nearest.
+/// let d2 = nearest_other_sq(&[[0.0, 0.0], [1.0, 0.0], [4.0, 0.0]]);
+/// assert_eq!(d2, [1.0, 1.0, 9.0]);
+/// ```
+pub fn nearest_other_sq(points: &[[f64; 2]]) -> Vec<f64> {
+    match CellGrid::build(points) {
+        Some(grid) => grid.nearest_other_sq(points),
+        None => by_tree(points),
+    }
+}
+
+/// Every point's nearest other point through the k-d tree, in input order: the second of its two
+/// nearest stored points (the first is itself, at 0).
+fn by_tree(points: &[[f64; 2]]) -> Vec<f64> {
+    let tree = KdTree::build(points.to_vec());
+    for_each_k_nearest(&tree, 2, |d2| d2.get(1).copied().unwrap_or(f64::INFINITY))
+}
+
+/// The mean over every `stride`-th point of its cell's count among those points, with cells
+/// `sqrt(stride)` times wider than `cell_m` (the same points a cell as the whole set at
+/// `cell_m`): the crowding the whole set would have, at a sixteenth of the work.
+fn sampled_crowding(
+    points: &[[f64; 2]],
+    stride: usize,
+    min: [f64; 2],
+    span: [f64; 2],
+    cell_m: f64,
+) -> f64 {
+    let wide_m = cell_m * (stride as f64).sqrt();
+    let cols = (span[0] / wide_m) as usize + 1;
+    let rows = (span[1] / wide_m) as usize + 1;
+    let mut counts = vec![0u32; cols * rows];
+    let mut sampled = 0usize;
+    for p in points.iter().step_by(stride) {
+        counts[cell_index(p, min, wide_m, cols, rows)] += 1;
+        sampled += 1;
+    }
+    counts
+        .iter()
+        .map(|&k| f64::from(k) * f64::from(k))
+        .sum::<f64>()
+        / sampled as f64
+}
+
+/// The row-major cell of `p` (the same expression wherever a cell is taken).
+#[inline]
+fn cell_index(p: &[f64; 2], min: [f64; 2], cell_m: f64, cols: usize, rows: usize) -> usize {
+    let cx = (((p[0] - min[0]) / cell_m) as usize).min(cols - 1);
+    let cy = (((p[1] - min[1]) / cell_m) as usize).min(rows - 1);
+    cy * cols + cx
+}
+
+/// Points sorted by cell, row by row.
+struct CellGrid {
+    min: [f64; 2],
+    cell_m: f64,
+    cols: usize,
+    rows: usize,
+    /// `start[c]..start[c + 1]` are cell `c`'s points in `sorted`.
+    start: Vec<u32>,
+    /// The points in cell order, with their input index.
+    sorted: Vec<([f64; 2], u32)>,
+    /// Points a search may compare before the tree takes its point ([`MAX_SCANNED`]).
+    max_scanned: usize,
+}
+
+impl CellGrid {
+    /// `None` when the grid would not pay: fewer than three points, all points in one place, or
+    /// cells too crowded.
+    fn build(points: &[[f64; 2]]) -> Option<CellGrid> {
+        let n = points.len();
+        if n < 3 || n > u32::MAX as usize {
+            return None;
+        }
+        let mut min = [f64::INFINITY; 2];
+        let mut max = [f64::NEG_INFINITY; 2];
+        for p in points {
+            for a in 0..2 {
+                min[a] = min[a].min(p[a]);
+                max[a] = max[a].max(p[a]);
+            }
+        }
+        let span = [max[0] - min[0], max[1] - min[1]];
+        // About POINTS_PER_CELL points a cell of the box, and never more cells than points along
+        // a thin box's long side.
+        let mut cell_m = (span[0] * span[1] * POINTS_PER_CELL / n as f64)
+            .sqrt()
+            .max(span[0].max(span[1]) * POINTS_PER_CELL / n as f64);
+        if !(cell_m > 0.0 && cell_m.is_finite()) {
+            return None;
+        }
+        // An island fills only part of its box: aim at POINTS_PER_CELL in the occupied cells
+        // (a Poisson count of mean m has a mean square per point of 1 + m), within
+        // MAX_CELLS_PER_POINT.
+        let stride = if n >= 64 * SAMPLE_STRIDE {
+            SAMPLE_STRIDE
+        } else {
+            1
+        };
+        let occupancy = sampled_crowding(points, stride, min, span, cell_m) - 1.0;
+        if occupancy > 2.0 * POINTS_PER_CELL {
+            let finer = cell_m * (POINTS_PER_CELL / occupancy).sqrt();
+            if (span[0] / finer + 1.0) * (span[1] / finer + 1.0) <= MAX_CELLS_PER_POINT * n as f64 {
+                cell_m = finer;
+            }
+        }
+        let cols = (span[0] / cell_m) as usize + 1;
+        let rows = (span[1] / cell_m) as usize + 1;
+        let cells: Vec<u32> = points
+            .par_iter()
+            .map(|p| cell_index(p, min, cell_m, cols, rows) as u32)
+            .collect();
+        // Counts, then their running sum: `start[c]` ends cell c, and after the points are
+        // placed from the last one down, begins it.
+        let mut start = vec![0u32; cols * rows + 1];
+        for &c in &cells {
+            start[c as usize] += 1;
+        }
+        let mut crowding = 0.0;
+        let mut sum = 0;
+        for s in &mut start {
+            crowding += f64::from(*s) * f64::from(*s);
+            sum += *s;
+            *s = sum;
+        }
+        if crowding > MAX_CROWDING * n as f64 {
+            return None;
+        }
+        let mut sorted = vec![([0.0; 2], 0u32); n];
+        for (i, (&c, p)) in cells.iter().zip(points).enumerate().rev() {
+            let at = &mut start[c as usize];
+            *at -= 1;
+            sorted[*at as usize] = (*p, i as u32);
+        }
+        Some(CellGrid {
+            min,
+            cell_m,
+            cols,
+            rows,
+            start,
+            sorted,
+            max_scanned: MAX_SCANNED,
+        })
+    }
+
+    /// Every point's nearest other point, in input order.
+    fn nearest_other_sq(&self, points: &[[f64; 2]]) -> Vec<f64> {
+        let tree: OnceLock<KdTree<f64, 2>> = OnceLock::new();
+        let in_cell_order: Vec<f64> = self
+            .sorted
+            .par_chunks(CHUNK)
+            .enumerate()
+            .flat_map_iter(|(k, chunk)| {
+                let tree = &tree;
+                chunk.iter().enumerate().map(move |(j, (q, _))| {
+                    self.search(k * CHUNK + j, *q).unwrap_or_else(|| {
+                        let mut d2 = Vec::with_capacity(2);
+                        tree.get_or_init(|| KdTree::build(points.to_vec()))
+                            .k_nearest_sq(*q, 2, &mut d2);
+                        // The query itself is among the stored points, at 0.
+                        d2[1]
+                    })
+                })
+            })
+            .collect();
+        let mut out = vec![0.0; points.len()];
+        for (d2, (_, id)) in in_cell_order.into_iter().zip(&self.sorted) {
+            out[*id as usize] = d2;
+        }
+        out
+    }
+
+    /// The nearest other point of the point at `skip` in `sorted`, `q`, through squares of
+    /// cells around its own, doubling in radius; `None` when that would compare more than
+    /// [`MAX_SCANNED`] points without a certain answer.
+    fn search(&self, skip: usize, q: [f64; 2]) -> Option<f64> {
+        let fx = (q[0] - self.min[0]) / self.cell_m;
+        let fy = (q[1] - self.min[1]) / self.cell_m;
+        let cx = (fx as usize).min(self.cols - 1);
+        let cy = (fy as usize).min(self.rows - 1);
+        // How far the query is inside its own cell, in cells: the nearest cell side.
+        let inner = (fx - cx as f64)
+            .min(cx as f64 + 1.0 - fx)
+            .min(fy - cy as f64)
+            .min(cy as f64 + 1.0 - fy)
+            .max(0.0);
+        let whole = cx.max(self.cols - 1 - cx).max(cy).max(self.rows - 1 - cy);
+        let mut best = f64::INFINITY;
+        let mut scanned = 0;
+        let mut r = 1;
+        loop {
+            let x0 = cx.saturating_sub(r);
+            let x1 = (cx + r).min(self.cols - 1);
+            for y in cy.saturating_sub(r)..=(cy + r).min(self.rows - 1) {
+                // A row of the square: its cells are contiguous in `sorted`.
+                let row = y * self.cols;
+                scanned += self.scan(row + x0, row + x1 + 1, skip, q, &mut best);
+            }
+            // Points outside the square are at least this far from q.
+            let bound = (r as f64 + inner) * self.cell_m * (1.0 - BOUND_SLACK);
+            if best <= bound * bound || r >= whole {
+                return Some(best);
+            }
+            if scanned > self.max_scanned {
+                return None;
+            }
+            r *= 2;
+        }
+    }
+
+    /// Offers the points of cells `c0..c1`; returns how many there were.
+    #[inline]
+    fn scan(&self, c0: usize, c1: usize, skip: usize, q: [f64; 2], best: &mut f64) -> usize {
+        let (lo, hi) = (self.start[c0] as usize, self.start[c1] as usize);
+        for (j, (p, _)) in self.sorted[lo..hi].iter().enumerate() {
+            // The squares added in axis order from zero, as the tree does.
+            let dx = q[0] - p[0];
+            let dy = q[1] - p[1];
+            let d2 = dy * dy + (dx * dx + 0.0);
+            if d2 < *best && lo + j != skip {
+                *best = d2;
+            }
+        }
+        hi - lo
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn brute(points: &[[f64; 2]]) -> Vec<f64> {
+        (0..points.len())
+            .map(|i| {
+                let q = points[i];
+                points
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != i)
+                    .map(|(_, p)| {
+                        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+                        dy * dy + (dx * dx + 0.0)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect()
+    }
+
+    /// Uniform points, a dense blob, a thin line, far strays and exact copies.
+    fn awkward(seed: u64, n: usize) -> Vec<[f64; 2]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut pts: Vec<[f64; 2]> = (0..n)
+            .map(|_| [rng.gen_range(-300.0..500.0), rng.gen_range(1000.0..1400.0)])
+            .collect();
+        for _ in 0..n / 10 {
+            pts.push([
+                40.0 + 1e-3 * rng.gen::<f64>(),
+                1200.0 + 1e-3 * rng.gen::<f64>(),
+            ]);
+        }
+        for k in 0..n / 20 {
+            pts.push([-250.0 + 0.01 * k as f64, 1100.0]);
+        }
+        for _ in 0..8 {
+            pts.push([
+                rng.gen_range(-5000.0..5000.0),
+                rng.gen_range(-5000.0..5000.0),
+            ]);
+        }
+        for k in 0..n / 50 {
+            let copy = pts[k * 7];
+            pts.push(copy);
+        }
+        pts
+    }
+
+    #[test]
+    fn matches_brute_force_bit_for_bit() {
+        for (seed, n) in [(1, 3), (2, 40), (3, 700), (4, 3000)] {
+            let pts = awkward(seed, n);
+            assert_eq!(nearest_other_sq(&pts), brute(&pts), "seed {seed}, n {n}");
+            // Uniform only: the grid answers (almost) every point itself.
+            let uniform = &pts[..n];
+            assert!(CellGrid::build(uniform).is_some() || n < 3);
+            assert_eq!(
+                nearest_other_sq(uniform),
+                brute(uniform),
+                "seed {seed}, n {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn density_gradients_match_brute_force() {
+        // Density falling a thousandfold across the box: most sparse points search several
+        // squares, and the squares' bounds decide.
+        for seed in [6, 7, 8] {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let pts: Vec<[f64; 2]> = (0..4000)
+                .map(|_| {
+                    let u: f64 = rng.gen();
+                    [500.0 * u.powi(4), rng.gen_range(-50.0..50.0)]
+                })
+                .collect();
+            assert_eq!(nearest_other_sq(&pts), brute(&pts), "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn lattices_lines_and_crowds() {
+        // A lattice: many ties, points on cell sides.
+        let lattice: Vec<[f64; 2]> = (0..900)
+            .map(|i| [0.5 * f64::from(i % 30), 0.5 * f64::from(i / 30)])
+            .collect();
+        assert_eq!(nearest_other_sq(&lattice), brute(&lattice));
+        // A vertical line (zero width) and a diagonal one.
+        let line: Vec<[f64; 2]> = (0..500).map(|i| [7.0, f64::from(i).powf(1.3)]).collect();
+        assert_eq!(nearest_other_sq(&line), brute(&line));
+        let diagonal: Vec<[f64; 2]> = (0..500).map(|i| [f64::from(i); 2]).collect();
+        assert_eq!(nearest_other_sq(&diagonal), brute(&diagonal));
+        // All in one place, then crowded: the tree takes the whole set.
+        let same = vec![[3.0, 4.0]; 50];
+        assert_eq!(nearest_other_sq(&same), vec![0.0; 50]);
+        let mut crowd = vec![[0.0, 0.0]; 400];
+        crowd.extend((0..20).map(|i| [f64::from(i) * 10.0, 100.0]));
+        assert!(CellGrid::build(&crowd).is_none());
+        assert_eq!(nearest_other_sq(&crowd), brute(&crowd));
+        // A lone point whose nearest is in the grid's far column, at many grid widths (about
+        // half a column a point): its squares must grow to cover the whole grid.
+        for crowd in 4..46 {
+            let mut pts: Vec<[f64; 2]> = (0..crowd)
+                .map(|i| [0.05 * f64::from(i % 5), 0.05 * f64::from(i / 5)])
+                .collect();
+            pts.push([370.0, 0.1]);
+            assert_eq!(nearest_other_sq(&pts), brute(&pts), "crowd {crowd}");
+        }
+        // Two points, one point, none.
+        assert_eq!(nearest_other_sq(&[[0.0, 0.0], [3.0, 4.0]]), [25.0, 25.0]);
+        assert_eq!(nearest_other_sq(&[[1.0, 1.0]]), [f64::INFINITY]);
+        assert!(nearest_other_sq(&[]).is_empty());
+    }
+
+    #[test]
+    fn searches_over_budget_go_to_the_tree_and_still_match() {
+        // A density gradient; with a budget of 4 points many searches end without a certain
+        // answer and go to the tree.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let pts: Vec<[f64; 2]> = (0..3000)
+            .map(|_| {
+                let u: f64 = rng.gen();
+                [500.0 * u.powi(3), rng.gen_range(0.0..100.0)]
+            })
+            .collect();
+        let mut grid = CellGrid::build(&pts).expect("sparse enough for the grid");
+        let expected = brute(&pts);
+        assert_eq!(grid.nearest_other_sq(&pts), expected);
+        grid.max_scanned = 4;
+        let to_tree = (0..pts.len())
+            .filter(|&i| grid.search(i, grid.sorted[i].0).is_none())
+            .count();
+        assert!(to_tree > 20, "only {to_tree} searches over budget");
+        assert_eq!(grid.nearest_other_sq(&pts), expected);
+    }
+}
