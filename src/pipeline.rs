@@ -115,6 +115,10 @@ pub trait RunObserver: Sync {
     fn stage(&self, _stage: Stage) {}
     /// Frames voted so far, of `total`.
     fn frames_voted(&self, _done: u64, _total: u64) {}
+    /// The measurement is done, before the georeferencing: its aligned cloud and the cameras
+    /// its votes projected through, for observers that time kernels on them (`atoll bench`'s
+    /// roofline).
+    fn measured(&self, _m: &Measurement) {}
 }
 
 /// An observer that ignores everything.
@@ -253,6 +257,7 @@ pub fn measure_scene(
     .map_err(|e| place_measure_error(e, inputs))?;
     m.consistency.project = project.map(|(_, found)| found);
     log_measurement(&m);
+    observer.measured(&m);
     // The coastline is the headline's source, so it is traced even when no product is written.
     let t = Instant::now();
     observer.stage(Stage::Contour);

@@ -31,6 +31,7 @@ mod frames;
 mod frames_tests;
 mod order;
 mod pass2;
+mod roofline;
 #[cfg(test)]
 mod tests;
 mod tuning;
@@ -39,6 +40,7 @@ mod zbuffer;
 pub use frames::{
     vote_frames, vote_frames_in_place, FramesError, FramesVote, MAX_FRAMES, MAX_SIDE_PX,
 };
+pub use roofline::{projection_floor, Floor, KernelBytes};
 pub use tuning::{FramesVoteConfig, ProjectionReuse, VotePlan};
 
 use crate::camera::{Camera, Intrinsics};

@@ -27,6 +27,9 @@ pub struct BenchArgs {
     /// Folder for the cached scenes and the outputs.
     #[arg(long, value_name = "DIR", default_value_os_t = BenchConfig::default().work)]
     pub work: PathBuf,
+    /// Skip the roofline: the vote's projection-only floor, timed on the measured cloud.
+    #[arg(long)]
+    pub no_roofline: bool,
     /// Also write the results as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
@@ -63,6 +66,7 @@ pub fn run(args: BenchArgs, ui: &Ui) -> Result<()> {
         size: args.size,
         outline: args.outline,
         work: args.work,
+        roofline: !args.no_roofline,
     };
     if !cfg.outline.is_file() {
         anyhow::bail!(

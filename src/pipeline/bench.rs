@@ -15,9 +15,11 @@
 use crate::io::outline::{read_outline_file, OutlineFileError};
 use crate::io::output::{OutputError, StagedFolder};
 use crate::io::{pilong, ply, InputError};
+use crate::measure::Measurement;
 use crate::pipeline::{measure_scene, RunConfig, RunError, RunObserver, ScenePaths};
 use crate::stage::Stage;
 use crate::synth::{model_height, write_scene, SynthConfig, SynthError};
+use crate::vote::{projection_floor, Floor, KernelBytes};
 use rand::{Rng, SeedableRng};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -38,6 +40,9 @@ pub struct BenchConfig {
     pub outline: PathBuf,
     /// Folder of the cached scenes and the outputs.
     pub work: PathBuf,
+    /// Also time the projection-only floor of the vote on the measured cloud and cameras
+    /// ([`Roofline`]; default true). Its time is kept out of the stages and the total.
+    pub roofline: bool,
 }
 
 impl Default for BenchConfig {
@@ -47,6 +52,7 @@ impl Default for BenchConfig {
             size: (1920, 1080),
             outline: PathBuf::from("samples/liberty/outline.geojson"),
             work: PathBuf::from("target/atoll-bench"),
+            roofline: true,
         }
     }
 }
@@ -220,6 +226,108 @@ pub struct BenchResult {
     pub vote_ns_per_point_frame: Option<f64>,
     /// Every stage, in order.
     pub stages: Vec<StageRecord>,
+    /// The vote against its projection-only floor, when timed.
+    pub roofline: Option<Roofline>,
+}
+
+/// The vote's figures beside those of its floor ([`projection_floor`]: the same points, frames
+/// and workers, projected and nothing else), per point and frame.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Roofline {
+    /// Frames voted at once (cores busy).
+    pub workers: usize,
+    /// The vote stage's wall time times its workers, per point and frame, nanoseconds.
+    pub vote_core_ns: f64,
+    /// The floor's wall time times its workers, per point and frame, nanoseconds.
+    pub floor_core_ns: f64,
+    /// The floor's wall time per point and frame, nanoseconds.
+    pub floor_ns: f64,
+    /// The vote's arrays' traffic per point and frame ([`KernelBytes::vote`]).
+    pub vote_bytes: KernelBytes,
+    /// The floor's ([`KernelBytes::floor`]).
+    pub floor_bytes: KernelBytes,
+    /// What the floor measured.
+    pub floor: Floor,
+}
+
+impl Roofline {
+    /// The vote's figures from its stage's wall seconds and the floor measured on the same
+    /// points and frames, under `run`'s vote tuning.
+    ///
+    /// ```
+    /// use atoll::pipeline::{bench::Roofline, RunConfig};
+    /// use atoll::vote::Floor;
+    /// let floor = Floor { points: 1000, frames: 10, workers: 2, seconds: 1e-5,
+    ///                     points_projected: 10_000, points_in_frame: 5000 };
+    /// let r = Roofline::new(3e-5, floor, &RunConfig::default());
+    /// assert_eq!((r.workers, r.floor_ns), (2, 1.0));
+    /// assert!((r.vote_core_ns - 6.0).abs() < 1e-9 && (r.ratio() - 3.0).abs() < 1e-9);
+    /// assert_eq!(r.floor_bytes.streamed, 12.0);
+    /// ```
+    pub fn new(vote_seconds: f64, floor: Floor, run: &RunConfig) -> Roofline {
+        let configs = 1 + usize::from(run.measure.paper_pass);
+        let plan = run.measure.frames.plan(floor.points, floor.frames, configs);
+        let point_frames = (floor.points as f64 * floor.frames as f64).max(1.0);
+        let (projected, in_frame) = (floor.projected_share(), floor.in_frame_share());
+        Roofline {
+            workers: plan.workers,
+            vote_core_ns: vote_seconds * 1e9 / point_frames * plan.workers as f64,
+            floor_core_ns: floor.core_ns_per_point_frame(),
+            floor_ns: floor.ns_per_point_frame(),
+            vote_bytes: KernelBytes::vote(plan, configs, projected, in_frame),
+            floor_bytes: KernelBytes::floor(projected),
+            floor,
+        }
+    }
+
+    /// The vote's time over the floor's.
+    pub fn ratio(&self) -> f64 {
+        self.vote_core_ns / self.floor_core_ns
+    }
+}
+
+/// The bench's observer: the stage clock, and the floor timed once the measurement is done
+/// (in a stage of its own, `roofline`, taken out of the results afterwards).
+struct BenchObserver<'a> {
+    clock: StageClock,
+    cfg: &'a BenchConfig,
+    run: &'a RunConfig,
+    floor: Mutex<Option<Floor>>,
+}
+
+/// Name of the floor's own stage in the clock.
+const ROOFLINE_STAGE: &str = "roofline";
+
+impl RunObserver for BenchObserver<'_> {
+    fn stage(&self, stage: Stage) {
+        self.clock.start(stage.name());
+    }
+
+    fn measured(&self, m: &Measurement) {
+        if !self.cfg.roofline {
+            return;
+        }
+        self.clock.start(ROOFLINE_STAGE);
+        let (w, h) = self.cfg.size;
+        let cameras: Vec<_> = m
+            .cameras
+            .iter()
+            .map(|c| crate::camera::Camera {
+                intrinsics: c.intrinsics.scaled_to(w, h),
+                pose: c.pose,
+            })
+            .collect();
+        let configs = 1 + usize::from(self.run.measure.paper_pass);
+        let points = &m.aligned_cloud.positions;
+        let workers = self
+            .run
+            .measure
+            .frames
+            .plan(points.len(), cameras.len(), configs)
+            .workers;
+        let floor = projection_floor(points, &cameras, self.run.measure.vote.min_depth_m, workers);
+        *self.floor.lock().unwrap_or_else(|e| e.into_inner()) = Some(floor);
+    }
 }
 
 /// Checks the configuration before any scene is made.
@@ -250,19 +358,37 @@ pub fn bench_scene(
         reconstruction: scene.join("reconstruction"),
         masks: scene.join("masks"),
     };
-    let clock = StageClock::default();
+    let observer = BenchObserver {
+        clock: StageClock::default(),
+        cfg,
+        run,
+        floor: Mutex::new(None),
+    };
     let start = Instant::now();
-    measure_scene(&inputs, &out, Some("bench"), run, &clock).map_err(|source| {
+    measure_scene(&inputs, &out, Some("bench"), run, &observer).map_err(|source| {
         BenchError::Measure {
             scene: scene.clone(),
             source: Box::new(source),
         }
     })?;
-    let total_s = start.elapsed().as_secs_f64();
-    let stages = clock.finish();
+    let mut total_s = start.elapsed().as_secs_f64();
+    let (stages, floor_stage): (Vec<_>, Vec<_>) = observer
+        .clock
+        .finish()
+        .into_iter()
+        .partition(|s| s.name != ROOFLINE_STAGE);
+    total_s -= floor_stage.iter().map(|s| s.seconds).sum::<f64>();
     let points = read_point_count(&scene)?;
     let vote = stages.iter().find(|s| s.name == "vote");
+    let floor = observer
+        .floor
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner());
+    let roofline = vote
+        .zip(floor)
+        .map(|(v, f)| Roofline::new(v.seconds, f, run));
     Ok(BenchResult {
+        roofline,
         points,
         frames: cfg.frames,
         width: cfg.size.0,
@@ -423,6 +549,42 @@ pub fn result_text(r: &BenchResult, threads: usize) -> String {
     if let Some(ns) = r.vote_ns_per_point_frame {
         let _ = writeln!(t, "vote: {ns:.2} ns per point and frame (wall)");
     }
+    if let Some(f) = &r.roofline {
+        t.push_str(&roofline_text(f));
+    }
+    t
+}
+
+/// The roofline as a table: the vote and its floor, per point and frame.
+fn roofline_text(r: &Roofline) -> String {
+    let mut t = format!(
+        "roofline ({} workers; {:.1} % of point-frames projected, {:.1} % in frame):\n",
+        r.workers,
+        100.0 * r.floor.projected_share(),
+        100.0 * r.floor.in_frame_share()
+    );
+    let _ = writeln!(
+        t,
+        "{:<16} {:>10} {:>10} {:>12} {:>12}",
+        "kernel", "ns wall", "ns core", "B streamed", "B z-buffer"
+    );
+    let vote_wall = r.vote_core_ns / r.workers.max(1) as f64;
+    for (name, wall, core, b) in [
+        ("vote", vote_wall, r.vote_core_ns, r.vote_bytes),
+        (
+            "projection only",
+            r.floor_ns,
+            r.floor_core_ns,
+            r.floor_bytes,
+        ),
+    ] {
+        let _ = writeln!(
+            t,
+            "{name:<16} {wall:>10.2} {core:>10.2} {:>12.1} {:>12.1}",
+            b.streamed, b.zbuffer
+        );
+    }
+    let _ = writeln!(t, "vote / floor: {:.2}", r.ratio());
     t
 }
 
@@ -462,6 +624,7 @@ mod tests {
             total_s: 2.0 * vote_s,
             peak_rss_bytes: Some(5_000_000),
             vote_ns_per_point_frame: Some(vote_s * 1e9 / (points as f64 * 2.0)),
+            roofline: None,
             stages: vec![
                 StageRecord {
                     name: "read".into(),
@@ -531,6 +694,7 @@ mod tests {
             size: (640, 360),
             outline,
             work: tmp.path().join("work"),
+            roofline: true,
         };
         let notes = Mutex::new(Vec::new());
         let note = |s: &str| notes.lock().unwrap().push(s.to_string());
@@ -542,9 +706,17 @@ mod tests {
         assert!(r.points > 0 && r.points <= 2000, "{}", r.points);
         let names: Vec<&str> = r.stages.iter().map(|s| s.name.as_str()).collect();
         assert!(
-            names.contains(&"read") && names.contains(&"vote"),
+            names.contains(&"read") && names.contains(&"vote") && !names.contains(&"roofline"),
             "{names:?}"
         );
+        // The floor ran on the measured cloud and every frame, and is in the table.
+        let roof = r.roofline.expect("a roofline");
+        assert_eq!(
+            (roof.floor.points as u64, roof.floor.frames),
+            (r.points, 12)
+        );
+        assert!(roof.floor.points_in_frame > 0 && roof.floor_core_ns > 0.0);
+        assert!(result_text(&r, 2).contains("vote / floor: "));
         assert_eq!(
             notes.lock().unwrap().len() as u64,
             1 + u64::from(r.points < 2000)
