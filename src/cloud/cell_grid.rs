@@ -12,7 +12,7 @@
 //! [`MAX_SCANNED`] points. Either way every distance is the exact minimum, computed as the tree
 //! computes it.
 
-use crate::cloud::kdtree::{for_each_k_nearest, KdTree};
+use crate::cloud::kdtree::{dist_sq, for_each_k_nearest, offer, KdTree};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
@@ -273,6 +273,124 @@ impl CellGrid {
     }
 }
 
+/// For every point of `points` (finite 3-d coordinates), in input order, `f` of its `k`
+/// smallest squared distances to the points (itself included, at 0), ascending: the same
+/// numbers as [`for_each_k_nearest`] over a [`KdTree`] of the points (the outlier filter's
+/// neighbours, [`crate::cloud::outliers`]), found through columns of cells over x and y.
+///
+/// Each point searches rings of cells around its own, one ring wider at a time, until the k-th
+/// distance is no farther than the nearest cell side outside them (a horizontal distance, never
+/// more than the 3-d one). Where the cells are crowded (tall structures, exact copies) the
+/// whole set goes to the tree, and a search that would compare more than [`MAX_SCANNED`]
+/// points sends its point to the tree.
+///
+/// ```
+/// use atoll::cloud::cell_grid::for_each_k_nearest_3d;
+/// // Three points on the east axis, local ENU metres: each one's two nearest (itself first).
+/// let second = for_each_k_nearest_3d(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [3.0, 0.0, 0.0]], 2, |d2| d2[1]);
+/// assert_eq!(second, [1.0, 1.0, 4.0]);
+/// ```
+pub fn for_each_k_nearest_3d<R, F>(points: &[[f32; 3]], k: usize, f: F) -> Vec<R>
+where
+    R: Send + Copy + Default,
+    F: Fn(&[f32]) -> R + Sync,
+{
+    let xy: Vec<[f64; 2]> = points
+        .par_iter()
+        .map(|p| [f64::from(p[0]), f64::from(p[1])])
+        .collect();
+    let grid = (k > 0).then(|| CellGrid::build(&xy)).flatten();
+    drop(xy);
+    let Some(grid) = grid else {
+        return for_each_k_nearest(&KdTree::build(points.to_vec()), k, f);
+    };
+    // The points in cell order, so that a row of cells is one contiguous run.
+    let in_cells: Vec<[f32; 3]> = grid
+        .sorted
+        .par_iter()
+        .map(|(_, id)| points[*id as usize])
+        .collect();
+    let tree: OnceLock<KdTree<f32, 3>> = OnceLock::new();
+    let in_cell_order: Vec<R> = in_cells
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            let (tree, f, grid, in_cells) = (&tree, &f, &grid, &in_cells);
+            let mut d2 = Vec::with_capacity(k + 1);
+            chunk.iter().map(move |&q| {
+                if !grid.search_k(in_cells, q, k, &mut d2) {
+                    tree.get_or_init(|| KdTree::build(points.to_vec()))
+                        .k_nearest_sq(q, k, &mut d2);
+                }
+                f(&d2)
+            })
+        })
+        .collect();
+    let mut out = vec![R::default(); points.len()];
+    for (r, (_, id)) in in_cell_order.into_iter().zip(&grid.sorted) {
+        out[*id as usize] = r;
+    }
+    out
+}
+
+/// Relative margin on a ring's lower bound for `f32` distances: far above their rounding
+/// (a few units of 2⁻²⁴) and that of cell assignment.
+const BOUND_SLACK_F32: f64 = 1e-5;
+
+impl CellGrid {
+    /// The `k` smallest squared 3-d distances from `q` to `in_cells` (the points the grid was
+    /// built on, by their x and y, in its cell order), ascending, in `out`, through rings of
+    /// cells around `q`'s; false (and `out` unfinished) when that would compare more than
+    /// [`MAX_SCANNED`] points without a certain answer.
+    fn search_k(&self, in_cells: &[[f32; 3]], q: [f32; 3], k: usize, out: &mut Vec<f32>) -> bool {
+        out.clear();
+        let fx = (f64::from(q[0]) - self.min[0]) / self.cell_m;
+        let fy = (f64::from(q[1]) - self.min[1]) / self.cell_m;
+        let cx = (fx as usize).min(self.cols - 1);
+        let cy = (fy as usize).min(self.rows - 1);
+        let inner = (fx - cx as f64)
+            .min(cx as f64 + 1.0 - fx)
+            .min(fy - cy as f64)
+            .min(cy as f64 + 1.0 - fy)
+            .max(0.0);
+        let whole = cx.max(self.cols - 1 - cx).max(cy).max(self.rows - 1 - cy);
+        let mut scanned = 0;
+        let offer_cells = |c0: usize, c1: usize, out: &mut Vec<f32>| {
+            let (lo, hi) = (self.start[c0] as usize, self.start[c1] as usize);
+            for p in &in_cells[lo..hi] {
+                offer(out, k, dist_sq(&q, p));
+            }
+            hi - lo
+        };
+        for r in 0..=whole {
+            // Ring r: the rows cy ± r whole, and the columns cx ± r of the rows between.
+            let (x0, x1) = (cx.saturating_sub(r), (cx + r).min(self.cols - 1));
+            let (y0, y1) = (cy.saturating_sub(r), (cy + r).min(self.rows - 1));
+            for y in y0..=y1 {
+                let row = y * self.cols;
+                if r == 0 || y == cy.wrapping_sub(r) || y == cy + r {
+                    scanned += offer_cells(row + x0, row + x1 + 1, out);
+                } else {
+                    if let Some(x) = cx.checked_sub(r) {
+                        scanned += offer_cells(row + x, row + x + 1, out);
+                    }
+                    if cx + r < self.cols {
+                        scanned += offer_cells(row + cx + r, row + cx + r + 1, out);
+                    }
+                }
+            }
+            // Points outside the rings so far are at least this far from q.
+            let bound = (r as f64 + inner) * self.cell_m * (1.0 - BOUND_SLACK_F32);
+            if out.len() == k && f64::from(out[k - 1]) <= bound * bound {
+                return true;
+            }
+            if scanned > self.max_scanned {
+                return false;
+            }
+        }
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -410,5 +528,123 @@ mod tests {
             .count();
         assert!(to_tree > 20, "only {to_tree} searches over budget");
         assert_eq!(grid.nearest_other_sq(&pts), expected);
+    }
+
+    /// The `k` smallest squared 3-d distances of every point by brute force (the same
+    /// arithmetic as the tree's), ascending.
+    fn brute_k(points: &[[f32; 3]], k: usize) -> Vec<Vec<f32>> {
+        points
+            .iter()
+            .map(|q| {
+                let mut d: Vec<f32> = points.iter().map(|p| dist_sq(q, p)).collect();
+                d.sort_by(f32::total_cmp);
+                d.truncate(k);
+                d
+            })
+            .collect()
+    }
+
+    /// Terrain with relief and noise, a tower (a crowd of points over few cells), floaters,
+    /// a density gradient and exact copies.
+    fn terrain_3d(seed: u64, n: usize, tower: usize) -> Vec<[f32; 3]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut pts: Vec<[f32; 3]> = (0..n)
+            .map(|_| {
+                let u: f32 = rng.gen();
+                let (x, y) = (300.0 * u * u, rng.gen_range(-40.0..40.0f32));
+                [x, y, 0.05 * x.sin() * y + rng.gen_range(-0.1..0.1)]
+            })
+            .collect();
+        for _ in 0..tower {
+            pts.push([
+                150.0 + rng.gen_range(0.0..0.5),
+                rng.gen_range(0.0..0.5),
+                rng.gen_range(0.0..60.0),
+            ]);
+        }
+        for _ in 0..n / 100 + 1 {
+            pts.push([
+                rng.gen_range(-100.0..400.0),
+                rng.gen_range(-100.0..100.0),
+                rng.gen_range(20.0..300.0),
+            ]);
+        }
+        for i in 0..n / 50 {
+            let copy = pts[i * 13 % n.max(1)];
+            pts.push(copy);
+        }
+        pts
+    }
+
+    #[test]
+    fn k_nearest_3d_matches_brute_force_and_the_tree_bit_for_bit() {
+        for (seed, n, tower, k) in [
+            (11, 4, 0, 3),
+            (12, 500, 0, 9),
+            (13, 3000, 0, 9),
+            (14, 3000, 40, 5),
+            (15, 2000, 2000, 9),
+            (16, 3000, 0, 1),
+        ] {
+            let pts = terrain_3d(seed, n, tower);
+            let want = brute_k(&pts, k);
+            let got: Vec<Vec<f32>> = {
+                let flat = for_each_k_nearest_3d(&pts, k, |d2| {
+                    let mut a = [f32::NAN; 16];
+                    a[..d2.len()].copy_from_slice(d2);
+                    (a, d2.len())
+                });
+                flat.into_iter().map(|(a, len)| a[..len].to_vec()).collect()
+            };
+            let same = |a: &Vec<f32>, b: &Vec<f32>| {
+                a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+            };
+            for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                assert!(same(g, w), "seed {seed}, point {i}: {g:?} against {w:?}");
+            }
+            let tree = KdTree::build(pts.clone());
+            let by_tree: Vec<f32> = for_each_k_nearest(&tree, k, |d2| d2[d2.len() - 1]);
+            let by_grid: Vec<f32> = for_each_k_nearest_3d(&pts, k, |d2| d2[d2.len() - 1]);
+            assert_eq!(by_grid, by_tree, "seed {seed}");
+        }
+        // Rows of ties on a lattice, and sets smaller than k.
+        let lattice: Vec<[f32; 3]> = (0..900)
+            .map(|i| [0.5 * (i % 30) as f32, 0.5 * (i / 30) as f32, 1.0])
+            .collect();
+        let last = |d2: &[f32]| (d2.len(), d2[d2.len() - 1].to_bits());
+        let want: Vec<_> = brute_k(&lattice, 9).iter().map(|d| last(d)).collect();
+        assert_eq!(for_each_k_nearest_3d(&lattice, 9, last), want);
+        let two = [[0.0, 0.0, 0.0], [3.0, 0.0, 4.0]];
+        assert_eq!(
+            for_each_k_nearest_3d(&two, 9, last),
+            [(2, 25f32.to_bits()); 2]
+        );
+    }
+
+    #[test]
+    fn k_nearest_3d_searches_over_budget_say_so_and_the_rest_match() {
+        let pts = terrain_3d(17, 3000, 0);
+        let xy: Vec<[f64; 2]> = pts.iter().map(|p| [p[0].into(), p[1].into()]).collect();
+        let mut grid = CellGrid::build(&xy).expect("sparse enough for the grid");
+        let in_cells: Vec<[f32; 3]> = grid
+            .sorted
+            .iter()
+            .map(|(_, id)| pts[*id as usize])
+            .collect();
+        let want = brute_k(&in_cells, 9);
+        grid.max_scanned = 20;
+        let mut d2 = Vec::new();
+        let mut over = 0;
+        for (q, w) in in_cells.iter().zip(&want) {
+            if grid.search_k(&in_cells, *q, 9, &mut d2) {
+                assert_eq!(&d2, w);
+            } else {
+                over += 1;
+            }
+        }
+        assert!(
+            over > 20 && over < in_cells.len(),
+            "{over} searches over budget"
+        );
     }
 }

@@ -162,7 +162,7 @@ fn halves<T: Scalar>(gap: T, lo: usize, mid: usize, hi: usize) -> ((usize, usize
 /// Keeps `d` among the `k` smallest in the ascending `out` (a distance equal to the k-th one
 /// changes no value kept, so it is not taken).
 #[inline]
-fn offer<T: Scalar>(out: &mut Vec<T>, k: usize, d: T) {
+pub(crate) fn offer<T: Scalar>(out: &mut Vec<T>, k: usize, d: T) {
     if out.len() == k {
         if d.partial_cmp(&out[k - 1]) != Some(Ordering::Less) {
             return;
@@ -175,7 +175,7 @@ fn offer<T: Scalar>(out: &mut Vec<T>, k: usize, d: T) {
 
 /// Squared distance, the squares added in axis order from zero (as `rstar` does).
 #[inline]
-fn dist_sq<T: Scalar, const D: usize>(a: &[T; D], b: &[T; D]) -> T {
+pub(crate) fn dist_sq<T: Scalar, const D: usize>(a: &[T; D], b: &[T; D]) -> T {
     let mut s = T::ZERO;
     for c in 0..D {
         let d = a[c] - b[c];

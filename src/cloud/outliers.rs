@@ -1,8 +1,9 @@
 //! Statistical outlier removal: floaters and isolated points, found by how far each point is from
 //! its nearest neighbours compared with every other point.
 //!
-//! For each point, the mean 3-D distance to its `neighbours` nearest points (the static k-d
-//! tree of [`crate::cloud::kdtree`]); a point is an outlier when that mean exceeds the median
+//! For each point, the mean 3-D distance to its `neighbours` nearest points (through the cell
+//! grid of [`crate::cloud::cell_grid`], the same distances as the static k-d tree of
+//! [`crate::cloud::kdtree`]); a point is an outlier when that mean exceeds the median
 //! over all points by more than `max_deviations` robust standard deviations (1.4826 × the median
 //! absolute deviation), and is also more than `min_ratio` times the median (by default 6
 //! deviations and 3 times: a point must sit where the cloud is about ten times sparser than
@@ -14,7 +15,7 @@
 //! Pure computation: any units, any frame (atoll passes local ENU metres); distances are in the
 //! points' units.
 
-use crate::cloud::kdtree::{for_each_k_nearest, KdTree};
+use crate::cloud::cell_grid::for_each_k_nearest_3d;
 
 /// Tuning of [`find_outliers`].
 #[derive(Debug, Clone, PartialEq)]
@@ -87,13 +88,12 @@ pub fn find_outliers(points: &[[f32; 3]], cfg: &OutlierConfig) -> (Vec<bool>, Ou
         };
         return (finite, stats);
     }
-    let tree = KdTree::build(good);
-    let mean_distance: Vec<f64> = for_each_k_nearest(&tree, k + 1, |d2| {
+    let mean_distance: Vec<f64> = for_each_k_nearest_3d(&good, k + 1, |d2| {
         // d2[0] is the point itself (or an identical twin).
         let sum: f64 = d2.iter().skip(1).map(|&d| f64::from(d).sqrt()).sum();
         sum / k as f64
     });
-    drop(tree);
+    drop(good);
     let median_distance = median(&mut mean_distance.clone());
     let mad = median(
         &mut mean_distance
