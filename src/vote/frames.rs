@@ -27,6 +27,7 @@ use crate::mask::Mask;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
+use std::time::Instant;
 
 /// Largest image side the packed cache can hold, pixels.
 pub const MAX_SIDE_PX: u32 = 65_534;
@@ -238,6 +239,7 @@ where
     let stats: Mutex<Vec<Vec<FrameStats>>> =
         Mutex::new(vec![vec![FrameStats::default(); frames]; configs.len()]);
     let results: Mutex<Vec<Worker>> = Mutex::new(Vec::with_capacity(workers));
+    let spent: Mutex<KernelSeconds> = Mutex::new(KernelSeconds::default());
 
     rayon::scope(|s| {
         for _ in 0..workers {
@@ -268,6 +270,10 @@ where
                         }
                     }
                 }
+                spent
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .add(&worker.scratch.seconds);
                 worker.scratch = FrameScratch::default();
                 results
                     .lock()
@@ -279,6 +285,14 @@ where
     if let Some(err) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
         return Err(err);
     }
+    let spent = spent.into_inner().unwrap_or_else(|e| e.into_inner());
+    log::debug!(
+        "vote: core seconds: masks {:.2}, pass 1 {:.2}, thresholds {:.2}, pass 2 {:.2}",
+        spent.load,
+        spent.pass1,
+        spent.thresholds,
+        spent.pass2
+    );
     let mut workers = results.into_inner().unwrap_or_else(|e| e.into_inner());
     let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
     Ok(stats
@@ -371,7 +385,9 @@ impl Worker {
         E: std::error::Error + 'static,
         F: Fn(usize) -> Result<(Camera, Mask), E>,
     {
+        let t = Instant::now();
         let (camera, mask) = load(i).map_err(|source| FramesError::Load { frame: i, source })?;
+        self.scratch.seconds.load += t.elapsed().as_secs_f64();
         let mut counters: Vec<&mut [u32]> =
             self.counters.iter_mut().map(|c| c.as_mut_slice()).collect();
         self.scratch.decide_blocks = tuning.block_decisions && !self.scratch.recompute;
@@ -412,6 +428,30 @@ pub(crate) struct FrameScratch {
     pub(crate) blocks_decided: usize,
     /// Per block of [`SUB`] points, where pass 1 put them (empty without decisions).
     reach: Vec<Reach>,
+    /// Time spent in each part, summed over frames.
+    pub(crate) seconds: KernelSeconds,
+}
+
+/// Seconds a worker spent in each part of its frames (`log::debug` at the end of a vote).
+#[derive(Debug, Default, Clone, Copy)]
+pub(crate) struct KernelSeconds {
+    /// Loading cameras and masks (mask decoding).
+    pub(crate) load: f64,
+    /// Pass 1: projection and z-buffers (the cell sides' samples included).
+    pub(crate) pass1: f64,
+    /// Thresholds and the packed mask.
+    pub(crate) thresholds: f64,
+    /// Pass 2 (block decisions included).
+    pub(crate) pass2: f64,
+}
+
+impl KernelSeconds {
+    fn add(&mut self, o: &KernelSeconds) {
+        self.load += o.load;
+        self.pass1 += o.pass1;
+        self.thresholds += o.thresholds;
+        self.pass2 += o.pass2;
+    }
 }
 
 impl FrameScratch {
@@ -468,6 +508,7 @@ pub(crate) fn vote_frame(
         return Ok(Vec::new());
     };
     let proj = Projector::new(camera, first.min_depth_m);
+    let t = Instant::now();
     let FrameScratch {
         cache,
         zbufs,
@@ -479,6 +520,7 @@ pub(crate) fn vote_frame(
         reach,
         decide_blocks,
         recompute,
+        seconds,
         ..
     } = scratch;
     let (recompute, decide_blocks) = (*recompute, *decide_blocks && !*recompute);
@@ -528,10 +570,14 @@ pub(crate) fn vote_frame(
             n
         }
     };
+    seconds.pass1 += t.elapsed().as_secs_f64();
+    let t = Instant::now();
     bits.fill_from(mask);
     for (zb, (growth, tolerance_m)) in zbufs.iter_mut().zip(tests) {
         zb.make_thresholds(growth, tolerance_m);
     }
+    seconds.thresholds += t.elapsed().as_secs_f64();
+    let t = Instant::now();
     let nc = configs.len();
     fates.clear();
     *blocks_decided = 0;
@@ -591,6 +637,7 @@ pub(crate) fn vote_frame(
             }
         }
     }
+    seconds.pass2 += t.elapsed().as_secs_f64();
     for (st, t) in out.iter_mut().zip(&tests) {
         st.points_in_frame = in_frame;
         st.points_visible = t.visible_n;
