@@ -8,6 +8,10 @@
 //! `data/gazetteer/README.md` and `docs/gazetteer.md`. Users add their own places from CSV or
 //! GeoJSON. All coordinates are WGS 84 degrees (latitude north, longitude east).
 //!
+//! Not a pure module: lookups are computation over the embedded data, but the user's own
+//! gazetteers (CSV, GeoJSON, GeoNames dumps) are read from their files here; it lives beside the
+//! measurement's layers, not in [`crate::method`].
+//!
 //! Matching folds case, accents (macrons: ā → a) and punctuation (`/`, `-`, parentheses) and ranks
 //! candidates by kind: [`MatchKind::Exact`] on a folded name or alternate, then
 //! [`MatchKind::Prefix`], [`MatchKind::Token`] (every significant word of the query is a word of

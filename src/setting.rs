@@ -148,6 +148,11 @@ pub(crate) fn positive(setting: Setting, v: Option<f64>) -> Result<(), ConfigErr
     }
 }
 
+/// A mask threshold ([`Setting::Threshold`]) that is a finite logit.
+pub(crate) fn threshold_logit(v: f32) -> Result<(), ConfigError> {
+    check(Setting::Threshold, v.is_finite(), "a finite logit", v)
+}
+
 /// `ok`, else the setting with its allowed range and the value given.
 pub(crate) fn check(
     setting: Setting,

@@ -6,6 +6,10 @@
 //! in a random similarity frame, SAM3-like masks, and the [`Truth`]. The noise model and its
 //! defaults are documented in `docs/synthetic.md`.
 //!
+//! Not a pure module: it builds the world and the frames in memory, and [`write_scene`]
+//! (`synth::scene`) writes the scene folder it makes; it lives beside the measurement's layers,
+//! not in [`crate::method`].
+//!
 //! Stages, each a pure function in its own file:
 //! - [`world`]: [`build_world`], the outline rasterised (scanline) and a distance-to-shore dome;
 //! - [`surroundings`]: a neighbouring island and a mainland round it (optional);

@@ -13,7 +13,7 @@ use atoll::io::masks::{list_masks, read_mask_file};
 use atoll::io::pilong::read_reconstruction_dir;
 use atoll::method::align::umeyama;
 use common::orbit::{
-    island_pixel, model, orbit, render_frames, write_orbit_tracking, FRAME_H, FRAME_W,
+    island_pixel, model, orbit, render_frames, write_orbit_tracking, Orbit, FRAME_H, FRAME_W,
 };
 use common::{read_json, repo_root, Harness, Run};
 use nalgebra::{Matrix3, Matrix4, Vector3};
@@ -316,6 +316,22 @@ fn reconstruct_then_measure_gives_the_island_area() {
     assert!(errors.is_empty(), "{errors:#?}");
 }
 
+/// A scene of frames 0..n and their tracking, no reconstruction and no masks, with the test
+/// models `models` (committed name, name in the scene's `models/`).
+fn scene_with_models(o: &Orbit, scene: &Path, n: usize, models: &[(&str, &str)]) {
+    render_frames(o, &scene.join("footage/frames"), n, ISLAND_AT_POI);
+    write_orbit_tracking(
+        o,
+        &scene.join("footage/tracking.json"),
+        n,
+        "onnx test orbit",
+    );
+    std::fs::create_dir_all(scene.join("models")).unwrap();
+    for (from, to) in models {
+        std::fs::copy(model(from), scene.join("models").join(to)).unwrap();
+    }
+}
+
 #[test]
 fn run_makes_missing_reconstruction_and_masks_from_frames_and_models() {
     if !runtime() {
@@ -325,19 +341,7 @@ fn run_makes_missing_reconstruction_and_masks_from_frames_and_models() {
     let h = Harness::new();
     let n = 24;
     let scene = h.path("scene");
-    render_frames(&o, &scene.join("footage/frames"), n, ISLAND_AT_POI);
-    write_orbit_tracking(
-        &o,
-        &scene.join("footage/tracking.json"),
-        n,
-        "onnx test orbit",
-    );
-    std::fs::create_dir_all(scene.join("models")).unwrap();
-    std::fs::copy(
-        model("segment_green.onnx"),
-        scene.join("models/segment.onnx"),
-    )
-    .unwrap();
+    scene_with_models(&o, &scene, n, &[("segment_green.onnx", "segment.onnx")]);
     let before = common::files_below(&scene);
     let out = h.path("out");
     // No reconstruction model anywhere: one clear line.
@@ -384,20 +388,15 @@ fn atlas_makes_a_scenes_missing_inputs_from_its_frames_and_models() {
     let h = Harness::new();
     let n = 24;
     let scene = h.path("scenes/orbit");
-    render_frames(&o, &scene.join("footage/frames"), n, ISLAND_AT_POI);
-    write_orbit_tracking(
+    scene_with_models(
         &o,
-        &scene.join("footage/tracking.json"),
+        &scene,
         n,
-        "onnx test orbit",
+        &[
+            ("segment_green.onnx", "segment.onnx"),
+            ("pi3_orbit.onnx", "reconstruct.onnx"),
+        ],
     );
-    std::fs::create_dir_all(scene.join("models")).unwrap();
-    for (from, to) in [
-        ("segment_green.onnx", "segment.onnx"),
-        ("pi3_orbit.onnx", "reconstruct.onnx"),
-    ] {
-        std::fs::copy(model(from), scene.join("models").join(to)).unwrap();
-    }
     let before = common::files_below(&scene);
     std::fs::write(
         h.path("atlas.toml"),

@@ -14,7 +14,7 @@ pub use family::{detect_family, Detected, Family, Signature, SAM_SIDE};
 pub use geometry::{encoder_image, grid_to_mask, GridCover, ImageSpec, Letterbox, IMAGENET};
 
 use crate::method::camera::{orbit_centre, Camera};
-use crate::setting::{check, ConfigError, Setting};
+use crate::setting::{check, threshold_logit, ConfigError, Setting};
 use nalgebra::Vector3;
 
 /// Why prompting is impossible or a setting unusable.
@@ -87,12 +87,7 @@ impl PromptConfig {
             "between 0 and 1",
             self.min_score,
         )?;
-        check(
-            Setting::Threshold,
-            self.threshold_logit.is_finite(),
-            "a finite logit",
-            self.threshold_logit,
-        )
+        threshold_logit(self.threshold_logit)
     }
 }
 

@@ -2,7 +2,7 @@
 //! frame's size. Pure computation; running the model is [`crate::infer::Segmenter`]'s job.
 
 use crate::method::mask::Mask;
-use crate::setting::{check, ConfigError, Setting};
+use crate::setting::{check, threshold_logit, ConfigError, Setting};
 
 /// Why a segmentation setting or logit map is unusable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -78,12 +78,7 @@ impl SegmentConfig {
             "a finite mean and a positive std per channel",
             format!("mean {:?}, std {:?}", self.mean, self.std),
         )?;
-        check(
-            Setting::Threshold,
-            self.threshold_logit.is_finite(),
-            "a finite logit",
-            self.threshold_logit,
-        )
+        threshold_logit(self.threshold_logit)
     }
 
     /// Normalises a 3×H×W image with values in [0, 1] in place: `(x − mean) / std` per channel.

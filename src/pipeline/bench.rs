@@ -15,11 +15,11 @@
 use crate::io::outline::{read_outline_file, OutlineFileError};
 use crate::io::output::{OutputError, StagedFolder};
 use crate::io::{pilong, ply, InputError};
-use crate::method::stage::Stage;
 use crate::method::measure::Measurement;
+use crate::method::stage::Stage;
+use crate::method::vote::{projection_floor, Floor, KernelBytes};
 use crate::pipeline::{measure_scene, RunConfig, RunError, RunObserver, ScenePaths};
 use crate::synth::{model_height, write_scene, SynthConfig, SynthError};
-use crate::method::vote::{projection_floor, Floor, KernelBytes};
 use rand::{Rng, SeedableRng};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -1,6 +1,6 @@
 //! report.json's `products.files` is the staged set itself: every file in the output folder is
-//! listed (report.json aside) and every listed file exists, and stac.json's assets are the
-//! same set.
+//! listed (report.json aside) and every listed file exists (stac.rs checks stac.json's assets
+//! against the same folder).
 
 use super::clean_run;
 use crate::common::read_json;
@@ -43,24 +43,4 @@ fn every_written_file_is_listed_and_every_listed_file_exists() {
             "{f} is empty"
         );
     }
-    // stac.json's assets are the same set (with report.json, without itself), in that order.
-    let stac = read_json(&out.join("stac.json"));
-    let hrefs: Vec<String> = stac["assets"]
-        .as_object()
-        .unwrap()
-        .values()
-        .map(|a| {
-            a["href"]
-                .as_str()
-                .unwrap()
-                .trim_start_matches("./")
-                .to_string()
-        })
-        .collect();
-    let mut staged: Vec<String> = files[..files.len() - 1].to_vec();
-    staged.push("report.json".into());
-    let (mut a, mut b) = (hrefs.clone(), staged.clone());
-    a.sort();
-    b.sort();
-    assert_eq!(a, b, "stac.json's assets are the listed files");
 }
