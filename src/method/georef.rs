@@ -24,31 +24,29 @@ pub mod parts;
 pub mod rasters;
 pub mod sea;
 pub mod sea_level;
+mod steps;
 
 pub use evidence::{judge_rings, verdict_from_counts, PointEvidence, RingEvidenceConfig};
 pub use parts::{orbit_centre, split_parts, Neighbour, PartsConfig};
 pub use sea::{sea_surface, SeaSurfaceConfig};
 pub use sea_level::{decide_sea_level, SeaLevel, SeaLevelConfig, SeaLevelSource, VerticalError};
 
-use crate::method::coastline::{
-    divider_length, trace, Coastline, CoastlineConfig, CoastlineError, RingVerdict,
-};
+use crate::method::coastline::{trace, Coastline, CoastlineConfig, CoastlineError, RingVerdict};
 
-use crate::method::cloud::outliers::{find_outliers, OutlierConfig, OutlierStats};
+use crate::method::cloud::outliers::{OutlierConfig, OutlierStats};
 use crate::method::consistency::frames::{
     disagreeing_frames, frame_disagreement, island_majority, FrameAgreement, FrameAgreementConfig,
     KeptMasks,
 };
 use crate::method::crs::Crs;
-use crate::method::geodesy::{enu_polygon_to_lonlat, LocalFrame};
+use crate::method::geodesy::LocalFrame;
 use crate::method::measure::Measurement;
 use crate::method::shore::{
     refine_shore, shore_interval, ShoreConfig, ShoreError, ShoreInterval, ShoreReport, ShoreViews,
 };
 use crate::setting::{check, positive, ConfigError, Setting};
 use classify::{classify_points, ClassifyConfig, PointClass};
-use geo::orient::{Direction, Orient};
-use geo::{GeodesicArea, Polygon};
+use geo::Polygon;
 use headline::Headline;
 use rasters::{build_rasters_beside, RasterInput, Rasters, RastersConfig, RastersError};
 
@@ -75,10 +73,9 @@ pub struct GeorefConfig {
     pub classify: ClassifyConfig,
     /// The coastline is traced on a coverage field this many times finer than the density grid
     /// (its density unchanged, see [`DensityGrid::fine_coverage`](crate::method::area::DensityGrid::fine_coverage));
-    /// 1 traces on the density grid itself. Default 2: on the accuracy matrix it brought the
-    /// mean boundary offset of Liberty Island's and Matiu/Somes's scenes from 0.95 and 2.73 m
-    /// to 0.84 and 2.03 m (and their clean Hausdorff distances from 5.0 and 8.0 m to 3.9 and
-    /// 5.6 m), but moved the sparse 3 km island's from 3.71 to 4.01 m (docs/method.md).
+    /// 1 traces on the density grid itself. Default 2: on the accuracy matrix it brings the
+    /// coastline closer to the true outline on the dense scenes and slightly away on the sparse
+    /// 3 km island (the measured offsets are in docs/method.md).
     pub trace_refinement: usize,
     /// Re-deciding the band along the traced coastline by the masks ([`crate::method::shore`]) when the
     /// views are given ([`georeference_with_views`]); `None` keeps the traced coastline.
@@ -321,44 +318,11 @@ pub fn georeference_with_views(
         )
     };
     let (keep, mut neighbours) = split(&coastline);
-    let mut island_flags = std::borrow::Cow::Borrowed(&m.island);
-    let field = if neighbours.is_empty() {
-        field
-    } else {
-        let apart = geo::MultiPolygon(
-            (0..coastline.islands.len())
-                .filter(|i| !keep.contains(i))
-                .map(|i| coastline.islands[i].polygon.clone())
-                .collect(),
-        );
-        let cells = parts::part_cells(&field, &apart, 2);
-        let mut field = field;
-        for (v, out) in field.data.iter_mut().zip(&cells) {
-            if *out {
-                *v = 0.0;
-            }
-        }
-        let spec = field.spec;
-        island_flags = std::borrow::Cow::Owned(
-            m.aligned_cloud
-                .positions
-                .iter()
-                .zip(&m.island)
-                .map(|(p, f)| {
-                    *f && spec
-                        .cell_of(f64::from(p[0]), f64::from(p[1]))
-                        .is_none_or(|(c, r)| !cells[spec.index(c, r)])
-                })
-                .collect(),
-        );
-        keep_parts(&mut coastline, &keep);
-        log::info!(
-            "{} part(s) of the masks' land set apart as neighbours ({:.0} m² in all)",
-            neighbours.len(),
-            neighbours.iter().map(|n| n.area_m2).sum::<f64>()
-        );
-        field
-    };
+    let (field, apart_flags) = steps::set_apart(m, field, &mut coastline, &keep, &neighbours);
+    let island_flags = apart_flags.map_or(
+        std::borrow::Cow::Borrowed(&m.island),
+        std::borrow::Cow::Owned,
+    );
     // Frames whose masks disagree with the others vote on no probe.
     let mut frames_left_out = Vec::new();
     let (kept_cameras, kept_masks);
@@ -378,20 +342,7 @@ pub fn georeference_with_views(
             if frames_left_out.is_empty() {
                 Some(v)
             } else {
-                log::warn!(
-                    "{} frame(s) whose masks disagree with the others left out of the shore's \
-                     vote: {}",
-                    frames_left_out.len(),
-                    frames_left_out
-                        .iter()
-                        .map(|f| format!(
-                            "{} ({:.0} % of its island points sea)",
-                            f.frame,
-                            100.0 * f.contradiction_share
-                        ))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                );
+                steps::warn_frames_left_out(&frames_left_out);
                 let out: Vec<usize> = frames_left_out.iter().map(|f| f.frame).collect();
                 let kept: Vec<usize> = (0..v.cameras.len()).filter(|k| !out.contains(k)).collect();
                 kept_cameras = kept.iter().map(|&k| v.cameras[k]).collect::<Vec<_>>();
@@ -459,31 +410,7 @@ pub fn georeference_with_views(
             m.interval.confidence,
         )
     });
-    let island = m.aligned_cloud.select(&island_flags);
-    // Each island point's share of the frames seeing it that vote it island: the orthophoto
-    // takes its colours from the well-voted points only.
-    let shares: Vec<f32> = island_flags
-        .iter()
-        .zip(m.counts.votes.iter().zip(&m.counts.visible))
-        .filter(|(f, _)| **f)
-        .map(|(_, (&v, &s))| f32::from(v) / f32::from(s.max(1)))
-        .collect();
-    let (island, shares, outliers) = match &cfg.outliers {
-        Some(oc) => {
-            let (keep, stats) = find_outliers(&island.positions, oc);
-            let shares = shares
-                .iter()
-                .zip(&keep)
-                .filter(|(_, k)| **k)
-                .map(|(s, _)| *s);
-            (
-                island.select(&keep),
-                shares.collect(),
-                Some((oc.clone(), stats)),
-            )
-        }
-        None => (island, shares, None),
-    };
+    let (island, shares, outliers) = steps::island_points(m, &island_flags, cfg.outliers.as_ref());
     clock.lap("outliers");
     let cell = cfg
         .raster_cell_size_m
@@ -509,27 +436,7 @@ pub fn georeference_with_views(
         |points_xy, footprint| classify_points(points_xy, footprint, &cfg.classify),
     )?;
     clock.lap("rasters and classify");
-    let ruler_m = coastline.headline.ruler_m;
-    let islands: Vec<IslandOutline> = coastline
-        .islands
-        .iter()
-        .zip(&rasters.coastline_xy.0)
-        .map(|(i, projected)| {
-            let lonlat = enu_polygon_to_lonlat(&i.polygon, &frame);
-            let (geodesic_perimeter_m, geodesic_area_m2) =
-                lonlat.geodesic_perimeter_area_unsigned();
-            IslandOutline {
-                lonlat: lonlat.orient(Direction::Default),
-                projected: projected.clone(),
-                ruler_length_m: std::iter::once(i.polygon.exterior())
-                    .chain(i.polygon.interiors())
-                    .map(|ring| divider_length(ring, ruler_m).1)
-                    .sum(),
-                geodesic_area_m2,
-                geodesic_perimeter_m,
-            }
-        })
-        .collect();
+    let islands = steps::outlines(&coastline, &rasters.coastline_xy.0, &frame);
     clock.lap("outlines");
     let coastline_area_m2 = coastline.area_m2();
     Ok(Products {
