@@ -56,6 +56,10 @@ pub fn bad_setting(err: atoll::setting::ConfigError) -> UsageError {
         Setting::HuberThreshold => "huber-threshold",
         Setting::ConfFilter => "conf-filter",
         Setting::SampleRatio => "sample-ratio",
+        Setting::Synth(field) => match synth_flag(field) {
+            Some(flag) => flag,
+            None => return UsageError(err.to_string()),
+        },
         // Settings no flag sets keep the library's wording.
         Setting::ZBufferPointsPerCell
         | Setting::MinOutlierResidual
@@ -66,6 +70,48 @@ pub fn bad_setting(err: atoll::setting::ConfigError) -> UsageError {
         "--{flag} must be {}, got {}",
         err.allowed, err.value
     ))
+}
+
+/// The `atoll synth` flag that sets a `SynthConfig` field, when one does.
+fn synth_flag(field: &str) -> Option<&'static str> {
+    Some(match field {
+        "orbit.frames" => "frames",
+        "orbit.size" => "size",
+        "orbit.fov_vertical_deg" => "fov",
+        "orbit.tilt_deg" => "tilt",
+        "orbit.radius_m" => "radius",
+        "orbit.altitude_m" => "altitude",
+        "orbit.altitude_variation" => "altitude-variation",
+        "reconstruction.keep" => "keep",
+        "reconstruction.model_width" => "model-width",
+        "reconstruction.chunk_scale_frac" => "chunk-scale",
+        "reconstruction.depth_noise_land" => "depth-noise-land",
+        "reconstruction.depth_noise_sea" => "depth-noise-sea",
+        "reconstruction.depth_bias" => "depth-bias",
+        "reconstruction.floater_fraction" => "floaters",
+        "reconstruction.drift_rotation_deg" => "drift-deg",
+        "reconstruction.drift_translation_frac" => "drift-frac",
+        "world.buildings" => "buildings",
+        "world.buildings_per_ha" => "buildings-per-ha",
+        "world.piers" => "piers",
+        "world.pier_width_m" => "pier-width",
+        "world.pier_length_m" => "pier-length",
+        "world.pier_deck_m" => "pier-deck",
+        "world.neighbour.distance_m" => "neighbour-distance",
+        "world.neighbour.bearing_deg" => "neighbour-bearing",
+        "world.neighbour.area_fraction" => "neighbour-area",
+        "world.mainland.distance_m" => "mainland-distance",
+        "world.mainland.bearing_deg" => "mainland-bearing",
+        "world.mainland.height_m" => "mainland-height",
+        "world.mainland.slope" => "mainland-slope",
+        "world.shore_height_m" => "shore-height",
+        "world.peak_height_m" => "peak-height",
+        "world.cell_size_m" => "cell-size",
+        "masks.jitter_px" => "mask-jitter",
+        "masks.bias_sd_px" => "mask-bias",
+        "masks.blob_rate" => "false-blobs",
+        _ => return None,
+    })
 }
 
 /// Writes to stdout; a closed pipe (`| head`) is an error, not a panic.

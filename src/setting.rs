@@ -72,6 +72,9 @@ pub enum Setting {
     ConfFilter,
     /// `CloudConfig::sample_ratio`: the share of confident points kept.
     SampleRatio,
+    /// A parameter of the synthetic scene generator, by its field path in `SynthConfig`
+    /// (`"orbit.frames"`, `"world.piers"`, …).
+    Synth(&'static str),
 }
 
 impl Setting {
@@ -104,6 +107,7 @@ impl Setting {
             Setting::Convergence => "merge.convergence_frac",
             Setting::ConfFilter => "cloud.conf_filter_factor",
             Setting::SampleRatio => "cloud.sample_ratio",
+            Setting::Synth(field) => field,
         }
     }
 }

@@ -56,6 +56,9 @@ pub enum SynthError {
     /// A parameter is out of range.
     #[error("invalid synthetic scene setting: {0}")]
     InvalidConfig(String),
+    /// A setting is out of its range.
+    #[error("invalid synthetic scene setting: {0}")]
+    Config(#[from] crate::setting::ConfigError),
     /// The heightfield would be too large.
     #[error(
         "the island needs {cells} heightfield cells at {cell_size_m} m (at most {max_cells}); \

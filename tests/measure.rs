@@ -331,6 +331,34 @@ fn bad_options_are_usage_errors() {
         assert_eq!(run.code(), 2, "{args:?}: {}", run.stderr());
         assert!(run.stderr().contains(want), "{args:?}: {}", run.stderr());
     }
+    // And the scene generator's, before anything is written.
+    let outline = common::repo_root().join("samples/liberty/outline.geojson");
+    let out = h.path("synth");
+    for (flag, value, want) in [
+        (
+            "--frames",
+            "0",
+            "--frames must be between 1 and 100000, got 0",
+        ),
+        ("--piers", "5000", "--piers must be at most 1000, got 5000"),
+        (
+            "--tilt",
+            "89",
+            "--tilt must be between 5 and 85 degrees off nadir, got 89",
+        ),
+    ] {
+        let run = h.atoll([
+            "synth".as_ref(),
+            outline.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            flag.as_ref(),
+            value.as_ref(),
+        ]);
+        assert_eq!(run.code(), 2, "{flag}: {}", run.stderr());
+        assert!(run.stderr().contains(want), "{flag}: {}", run.stderr());
+        assert!(!out.exists(), "nothing written");
+    }
 }
 
 #[test]

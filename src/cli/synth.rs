@@ -275,6 +275,7 @@ fn command_line() -> String {
 /// Runs `atoll synth`.
 pub fn run(args: SynthArgs, ui: &Ui) -> anyhow::Result<()> {
     let cfg = args.config();
+    cfg.validate().map_err(super::bad_setting)?;
     let n = cfg.orbit.frames as u64;
     let points = ui.progress(n, "pointmaps");
     let masks = ui.progress(n, if cfg.render_rgb { "masks+rgb" } else { "masks" });

@@ -113,7 +113,7 @@ pub enum StageError {
         scene: PathBuf,
         /// Why.
         #[source]
-        source: ReconstructRunError,
+        source: Box<ReconstructRunError>,
     },
     /// The masks could not be made with a single-graph segmenter.
     #[error("making masks/ for scene {}", scene.display())]
@@ -122,7 +122,7 @@ pub enum StageError {
         scene: PathBuf,
         /// Why.
         #[source]
-        source: SegmentRunError,
+        source: Box<SegmentRunError>,
     },
     /// The masks could not be made with a prompted pair.
     #[error("making masks/ for scene {}", scene.display())]
@@ -131,7 +131,7 @@ pub enum StageError {
         scene: PathBuf,
         /// Why.
         #[source]
-        source: PromptedRunError,
+        source: Box<PromptedRunError>,
     },
 }
 
@@ -171,7 +171,7 @@ pub fn stage_inputs(
             reconstruct_folder(&frames, &model, &out, &models.reconstruct_config, &step).map_err(
                 |source| StageError::Reconstruct {
                     scene: scene.to_path_buf(),
-                    source,
+                    source: Box::new(source),
                 },
             )?;
             out
@@ -207,8 +207,12 @@ fn make_masks(
             config, session, ..
         } => {
             let step = |d, t| progress(StageStep::Segment, d, t);
-            segment_folder(frames, model, out, config, session, &step)
-                .map_err(|source| StageError::Segment { scene, source })?;
+            segment_folder(frames, model, out, config, session, &step).map_err(|source| {
+                StageError::Segment {
+                    scene,
+                    source: Box::new(source),
+                }
+            })?;
         }
         Segmenter::Prompted {
             decoder,
@@ -222,8 +226,12 @@ fn make_masks(
                 tracking,
             };
             let step = |d, t| progress(StageStep::SegmentPrompted, d, t);
-            segment_prompted_folder(frames, &pair, out, config, session, &step)
-                .map_err(|source| StageError::Prompted { scene, source })?;
+            segment_prompted_folder(frames, &pair, out, config, session, &step).map_err(
+                |source| StageError::Prompted {
+                    scene,
+                    source: Box::new(source),
+                },
+            )?;
         }
     }
     Ok(())

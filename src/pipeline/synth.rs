@@ -63,7 +63,8 @@ pub fn make_scene(
     command_line: Option<&str>,
     progress: &(dyn Fn(Stage, usize, usize) + Sync),
 ) -> Result<Truth, SynthRunError> {
-    cfg.validate().map_err(SynthRunError::Config)?;
+    cfg.validate()
+        .map_err(|e| SynthRunError::Config(e.into()))?;
     let outline_lonlat = read_outline_file(outline)?;
     if out.exists() {
         let busy = std::fs::read_dir(out)

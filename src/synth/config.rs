@@ -3,7 +3,7 @@
 //! Every default is explained in `docs/synthetic.md`. Lengths are metres in the local ENU frame,
 //! angles are degrees, image quantities are pixels at the stated image size.
 
-use super::SynthError;
+use crate::setting::{check, non_negative, positive, ConfigError, Setting};
 use serde::{Deserialize, Serialize};
 
 /// Everything that decides a synthetic scene: the seed, the world, the orbit, the
@@ -117,158 +117,263 @@ impl SynthConfig {
         c
     }
 
-    /// Checks every parameter's range; the error names the parameter and its allowed range.
-    pub fn validate(&self) -> Result<(), SynthError> {
-        let bad = |what: &str| Err(SynthError::InvalidConfig(what.to_string()));
+    /// Checks every parameter's range; the error names the parameter ([`Setting::Synth`]) and
+    /// its allowed range.
+    ///
+    /// ```
+    /// use atoll::setting::Setting;
+    /// use atoll::synth::SynthConfig;
+    /// let mut cfg = SynthConfig::default();
+    /// cfg.orbit.frames = 0;
+    /// assert_eq!(cfg.validate().unwrap_err().setting, Setting::Synth("orbit.frames"));
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let o = &self.orbit;
         let r = &self.reconstruction;
         let w = &self.world;
         let m = &self.masks;
-        if o.frames == 0 || o.frames > 100_000 {
-            return bad("frames must be between 1 and 100000");
+        let s = Setting::Synth;
+        check(
+            s("orbit.frames"),
+            (1..=100_000).contains(&o.frames),
+            "between 1 and 100000",
+            o.frames,
+        )?;
+        check(
+            s("orbit.size"),
+            (2..=16_384).contains(&o.width) && (2..=16_384).contains(&o.height),
+            "between 2x2 and 16384x16384 pixels",
+            format!("{}x{}", o.width, o.height),
+        )?;
+        let deg = o.fov_vertical_deg;
+        check(
+            s("orbit.fov_vertical_deg"),
+            (1.0..=150.0).contains(&deg),
+            "between 1 and 150 degrees",
+            deg,
+        )?;
+        check(
+            s("orbit.tilt_deg"),
+            (5.0..=85.0).contains(&o.tilt_deg),
+            "between 5 and 85 degrees off nadir",
+            o.tilt_deg,
+        )?;
+        check(
+            s("orbit.fill"),
+            (0.05..=1.0).contains(&o.fill),
+            "between 0.05 and 1",
+            o.fill,
+        )?;
+        let v = o.altitude_variation;
+        check(
+            s("orbit.altitude_variation"),
+            (0.0..0.9).contains(&v),
+            "in [0, 0.9)",
+            v,
+        )?;
+        positive(s("orbit.frame_rate"), Some(o.frame_rate))?;
+        positive(s("orbit.radius_m"), o.radius_m)?;
+        positive(s("orbit.altitude_m"), o.altitude_m)?;
+        check(
+            s("reconstruction.model_width"),
+            r.model_width >= 14 && r.model_width <= o.width.max(14),
+            "at least 14 px and at most the image width",
+            r.model_width,
+        )?;
+        check(
+            s("reconstruction.keep"),
+            r.keep > 0.0 && r.keep <= 1.0,
+            "in (0, 1]",
+            r.keep,
+        )?;
+        positive(
+            s("reconstruction.max_range_factor"),
+            Some(r.max_range_factor),
+        )?;
+        for (name, v) in [
+            ("reconstruction.depth_noise_land", r.depth_noise_land),
+            ("reconstruction.depth_noise_sea", r.depth_noise_sea),
+            ("reconstruction.floater_fraction", r.floater_fraction),
+            (
+                "reconstruction.drift_translation_frac",
+                r.drift_translation_frac,
+            ),
+            ("reconstruction.drift_scale_frac", r.drift_scale_frac),
+            ("reconstruction.chunk_scale_frac", r.chunk_scale_frac),
+            ("reconstruction.conf_filter_factor", r.conf_filter_factor),
+        ] {
+            check(s(name), (0.0..=1.0).contains(&v), "in [0, 1]", v)?;
         }
-        if o.width < 2 || o.height < 2 || o.width > 16_384 || o.height > 16_384 {
-            return bad("image size must be between 2x2 and 16384x16384 pixels");
-        }
-        if !(1.0..=150.0).contains(&o.fov_vertical_deg) {
-            return bad("vertical field of view must be between 1 and 150 degrees");
-        }
-        if !(5.0..=85.0).contains(&o.tilt_deg) {
-            return bad("tilt must be between 5 and 85 degrees off nadir");
-        }
-        if !(0.05..=1.0).contains(&o.fill) {
-            return bad("fill must be between 0.05 and 1");
-        }
-        if !(0.0..0.9).contains(&o.altitude_variation) {
-            return bad("altitude variation must be in [0, 0.9)");
-        }
-        if !(o.frame_rate > 0.0 && o.frame_rate.is_finite()) {
-            return bad("frame rate must be positive");
-        }
-        for (name, v) in [("radius", o.radius_m), ("altitude", o.altitude_m)] {
-            if let Some(v) = v {
-                if !(v > 0.0 && v.is_finite()) {
-                    return bad(&format!("{name} must be a positive number of metres"));
-                }
-            }
-        }
-        if r.model_width < 14 || r.model_width > o.width.max(14) {
-            return bad("model width must be at least 14 px and at most the image width");
-        }
-        if !(r.keep > 0.0 && r.keep <= 1.0) {
-            return bad("keep must be in (0, 1]");
-        }
-        if !(r.max_range_factor > 0.0 && r.max_range_factor.is_finite()) {
-            return bad("max range factor must be positive");
-        }
-        let fracs = [
-            ("depth noise on land", r.depth_noise_land),
-            ("depth noise on sea", r.depth_noise_sea),
-            ("floater fraction", r.floater_fraction),
-            ("drift translation fraction", r.drift_translation_frac),
-            ("drift scale fraction", r.drift_scale_frac),
-            ("chunk scale fraction", r.chunk_scale_frac),
-            ("confidence filter factor", r.conf_filter_factor),
-        ];
-        for (name, v) in fracs {
-            if !(0.0..=1.0).contains(&v) {
-                return bad(&format!("{name} must be in [0, 1]"));
-            }
-        }
-        if !(-0.2..=0.2).contains(&r.depth_bias) {
-            return bad("depth bias must be in [-0.2, 0.2]");
-        }
-        if !(0.0..=10.0).contains(&r.drift_rotation_deg) {
-            return bad("drift rotation must be in [0, 10] degrees");
-        }
-        if !(r.drift_smoothing_frames >= 0.0 && r.drift_smoothing_frames.is_finite()) {
-            return bad("drift smoothing must be a non-negative number of frames");
-        }
+        let b = r.depth_bias;
+        check(
+            s("reconstruction.depth_bias"),
+            (-0.2..=0.2).contains(&b),
+            "in [-0.2, 0.2]",
+            b,
+        )?;
+        let d = r.drift_rotation_deg;
+        check(
+            s("reconstruction.drift_rotation_deg"),
+            (0.0..=10.0).contains(&d),
+            "in [0, 10] degrees",
+            d,
+        )?;
+        non_negative(
+            s("reconstruction.drift_smoothing_frames"),
+            r.drift_smoothing_frames,
+        )?;
         let [lo, hi] = r.scale_range;
-        if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
-            return bad("similarity scale range must be 0 < min <= max");
-        }
-        if !(w.shore_height_m >= 0.0 && w.shore_height_m < 1000.0) {
-            return bad("shore height must be in [0, 1000) m");
-        }
+        check(
+            s("reconstruction.scale_range"),
+            lo > 0.0 && hi >= lo && hi.is_finite(),
+            "0 < min <= max",
+            format!("{lo}..{hi}"),
+        )?;
+        let h = w.shore_height_m;
+        check(
+            s("world.shore_height_m"),
+            (0.0..1000.0).contains(&h),
+            "in [0, 1000) m",
+            h,
+        )?;
         if let Some(p) = w.peak_height_m {
-            if !(p >= w.shore_height_m && p < 5000.0) {
-                return bad("peak height must be at least the shore height and below 5000 m");
-            }
+            check(
+                s("world.peak_height_m"),
+                p >= h && p < 5000.0,
+                "at least the shore height and below 5000 m",
+                p,
+            )?;
         }
         if let Some(c) = w.cell_size_m {
-            if !(c >= 0.01 && c.is_finite()) {
-                return bad("cell size must be at least 0.01 m");
-            }
+            check(
+                s("world.cell_size_m"),
+                c >= 0.01 && c.is_finite(),
+                "at least 0.01 m",
+                c,
+            )?;
         }
-        if !(0.0..=1.0).contains(&w.bump_fraction) {
-            return bad("bump fraction must be in [0, 1]");
-        }
-        if !(0.0..=50.0).contains(&w.buildings_per_ha) {
-            return bad("buildings per hectare must be in [0, 50]");
-        }
-        if w.buildings > 10_000 || w.piers > 1000 {
-            return bad("at most 10000 buildings and 1000 piers");
-        }
+        let f = w.bump_fraction;
+        check(
+            s("world.bump_fraction"),
+            (0.0..=1.0).contains(&f),
+            "in [0, 1]",
+            f,
+        )?;
+        let n = w.buildings_per_ha;
+        check(
+            s("world.buildings_per_ha"),
+            (0.0..=50.0).contains(&n),
+            "in [0, 50]",
+            n,
+        )?;
+        check(
+            s("world.buildings"),
+            w.buildings <= 10_000,
+            "at most 10000",
+            w.buildings,
+        )?;
+        check(s("world.piers"), w.piers <= 1000, "at most 1000", w.piers)?;
         validate_surroundings(w)?;
-        let px = [
-            ("mask jitter", m.jitter_px),
-            ("mask bias", m.bias_sd_px),
-            ("false blob rate", m.blob_rate),
-        ];
-        for (name, v) in px {
-            if !(0.0..=100.0).contains(&v) {
-                return bad(&format!("{name} must be in [0, 100]"));
-            }
+        for (name, v) in [
+            ("masks.jitter_px", m.jitter_px),
+            ("masks.bias_sd_px", m.bias_sd_px),
+            ("masks.blob_rate", m.blob_rate),
+        ] {
+            check(s(name), (0.0..=100.0).contains(&v), "in [0, 100]", v)?;
         }
-        if !(m.jitter_wavelength_px >= 1.0 && m.jitter_wavelength_px.is_finite()) {
-            return bad("mask jitter wavelength must be at least 1 px");
-        }
+        let wl = m.jitter_wavelength_px;
+        check(
+            s("masks.jitter_wavelength_px"),
+            wl >= 1.0 && wl.is_finite(),
+            "at least 1 px",
+            wl,
+        )?;
         let [a, b] = m.blob_radius_px;
-        if !(a >= 0.5 && b >= a && b <= 1000.0) {
-            return bad("false blob radius range must be 0.5 <= min <= max <= 1000 px");
-        }
-        Ok(())
+        check(
+            s("masks.blob_radius_px"),
+            a >= 0.5 && b >= a && b <= 1000.0,
+            "0.5 <= min <= max <= 1000 px",
+            format!("{a}..{b}"),
+        )
     }
 }
 
 /// Range checks of the piers, the neighbour and the mainland.
-fn validate_surroundings(w: &WorldConfig) -> Result<(), SynthError> {
-    let bad = |what: &str| Err(SynthError::InvalidConfig(what.to_string()));
-    if !(0.5..=100.0).contains(&w.pier_width()) {
-        return bad("pier width must be in [0.5, 100] m");
-    }
+fn validate_surroundings(w: &WorldConfig) -> Result<(), ConfigError> {
+    let s = Setting::Synth;
+    let pw = w.pier_width();
+    check(
+        s("world.pier_width_m"),
+        (0.5..=100.0).contains(&pw),
+        "in [0.5, 100] m",
+        pw,
+    )?;
     let [lo, hi] = w.pier_length();
-    if !(lo >= 1.0 && hi >= lo && hi <= 1000.0) {
-        return bad("pier lengths must be 1 <= min <= max <= 1000 m");
-    }
-    if !(0.0..=100.0).contains(&w.pier_deck()) {
-        return bad("pier deck height must be in [0, 100] m");
-    }
+    check(
+        s("world.pier_length_m"),
+        lo >= 1.0 && hi >= lo && hi <= 1000.0,
+        "1 <= min <= max <= 1000 m",
+        format!("{lo}..{hi}"),
+    )?;
+    let deck = w.pier_deck();
+    check(
+        s("world.pier_deck_m"),
+        (0.0..=100.0).contains(&deck),
+        "in [0, 100] m",
+        deck,
+    )?;
     if let Some(n) = &w.neighbour {
-        if !(n.distance_m > 0.0 && n.distance_m <= 50_000.0) {
-            return bad("neighbour distance must be in (0, 50000] m");
-        }
-        if !n.bearing_deg.is_finite() {
-            return bad("neighbour bearing must be a number of degrees");
-        }
-        if !(0.01..=100.0).contains(&n.area_fraction) {
-            return bad("neighbour area fraction must be in [0.01, 100]");
-        }
+        let d = n.distance_m;
+        check(
+            s("world.neighbour.distance_m"),
+            d > 0.0 && d <= 50_000.0,
+            "in (0, 50000] m",
+            d,
+        )?;
+        let b = n.bearing_deg;
+        check(
+            s("world.neighbour.bearing_deg"),
+            b.is_finite(),
+            "a number of degrees",
+            b,
+        )?;
+        let a = n.area_fraction;
+        check(
+            s("world.neighbour.area_fraction"),
+            (0.01..=100.0).contains(&a),
+            "in [0.01, 100]",
+            a,
+        )?;
     }
     if let Some(m) = &w.mainland {
-        if !(m.distance_m > 0.0 && m.distance_m <= 50_000.0) {
-            return bad("mainland distance must be in (0, 50000] m");
-        }
-        if !m.bearing_deg.is_finite() {
-            return bad("mainland bearing must be a number of degrees");
-        }
-        if !(m.height_m > 0.0 && m.height_m <= 1000.0) {
-            return bad("mainland height must be in (0, 1000] m");
-        }
-        if !(0.001..=100.0).contains(&m.slope) {
-            return bad("mainland slope must be in [0.001, 100]");
-        }
+        let d = m.distance_m;
+        check(
+            s("world.mainland.distance_m"),
+            d > 0.0 && d <= 50_000.0,
+            "in (0, 50000] m",
+            d,
+        )?;
+        let b = m.bearing_deg;
+        check(
+            s("world.mainland.bearing_deg"),
+            b.is_finite(),
+            "a number of degrees",
+            b,
+        )?;
+        let h = m.height_m;
+        check(
+            s("world.mainland.height_m"),
+            h > 0.0 && h <= 1000.0,
+            "in (0, 1000] m",
+            h,
+        )?;
+        let sl = m.slope;
+        check(
+            s("world.mainland.slope"),
+            (0.001..=100.0).contains(&sl),
+            "in [0.001, 100]",
+            sl,
+        )?;
     }
     Ok(())
 }

@@ -591,9 +591,14 @@ mod tests {
     fn bad_settings_are_refused() {
         let (outline, mut cfg) = small();
         cfg.reconstruction.keep = 0.0;
-        assert!(matches!(
-            generate(&outline, &cfg),
-            Err(SynthError::InvalidConfig(_))
-        ));
+        match generate(&outline, &cfg) {
+            Err(SynthError::Config(e)) => {
+                assert_eq!(
+                    e.setting,
+                    crate::setting::Setting::Synth("reconstruction.keep")
+                )
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }
