@@ -432,35 +432,7 @@ pub fn write_products(
 ) -> Result<WrittenProducts, WriteProductsError> {
     let mut written = WrittenProducts::default();
     let r = &p.rasters;
-    let epsg = p.epsg();
-    let coast = &p.coastline;
-    let name = &meta.island_name;
-    let features: Vec<CoastlineFeature> = coast
-        .islands
-        .iter()
-        .zip(&p.islands)
-        .enumerate()
-        .map(|(i, (island, outline))| CoastlineFeature {
-            name: if coast.islands.len() == 1 {
-                name.to_string()
-            } else {
-                format!("{name} ({})", i + 1)
-            },
-            polygon_lonlat: outline.lonlat.clone(),
-            area_m2: island.area_m2,
-            // The feature's length at the headline ruler, like report.json's coastline length.
-            coastline_length_m: outline.ruler_length_m,
-            ruler_m: coast.headline.ruler_m,
-            cell_size_m: coast.cell_size_m,
-            geodesic_area_m2: outline.geodesic_area_m2,
-            geodesic_perimeter_m: outline.geodesic_perimeter_m,
-        })
-        .collect();
-    let collection = CoastlineCollectionMeta {
-        name: "coastline".to_string(),
-        source_scene: meta.source_scene.clone(),
-        atoll_version: ATOLL_VERSION.to_string(),
-    };
+    let (features, collection) = coastline_features(p, meta);
     written.put_with(output, p, "coastline.geojson", |w| {
         write_coastline_geojson(
             w,
@@ -471,7 +443,7 @@ pub fn write_products(
     })?;
     // The encoders are independent: the LAZ cloud (one thread, the longest) beside the rasters
     // and previews, each file's bytes the same as encoded one after another; the files are
-    // staged below in `PRODUCT_FILES` order, and the first failure in that order is reported.
+    // staged below in a fixed order, and the first failure in that order is reported.
     // The height ramp's one range: heightmap.png, report.html, the QGIS styles, report.json and
     // stac.json all take it from `Products::height_display_range_m`.
     let range_m = p.height_display_range_m().unwrap_or([0.0, 1.0]);
@@ -500,21 +472,95 @@ pub fn write_products(
     }
     let (ortho_png, height_png) = (encoded.ortho_png, encoded.height_png);
 
-    let g = &r.grid;
-    let extent = MapExtent {
+    let extent = map_extent(&r.grid);
+    let html = html_report(m, p, meta, extent, (ortho_png, height_png), range_m);
+    written.put_with(output, p, "report.html", |w| {
+        write_report_html(w, &html, &HtmlConfig::default())
+    })?;
+    write_qgis(
+        output,
+        &mut written,
+        p,
+        meta,
+        range_m,
+        [
+            extent.min_x_m,
+            extent.min_y_m,
+            extent.max_x_m,
+            extent.max_y_m,
+        ],
+    )?;
+    Ok(written)
+}
+
+/// The coastline GeoJSON's features (one per island, named after the island, numbered when
+/// there are several) and its collection's metadata.
+fn coastline_features(
+    p: &Products,
+    meta: &ProductsMeta,
+) -> (Vec<CoastlineFeature>, CoastlineCollectionMeta) {
+    let coast = &p.coastline;
+    let name = &meta.island_name;
+    let features = coast
+        .islands
+        .iter()
+        .zip(&p.islands)
+        .enumerate()
+        .map(|(i, (island, outline))| CoastlineFeature {
+            name: if coast.islands.len() == 1 {
+                name.to_string()
+            } else {
+                format!("{name} ({})", i + 1)
+            },
+            polygon_lonlat: outline.lonlat.clone(),
+            area_m2: island.area_m2,
+            // The feature's length at the headline ruler, like report.json's coastline length.
+            coastline_length_m: outline.ruler_length_m,
+            ruler_m: coast.headline.ruler_m,
+            cell_size_m: coast.cell_size_m,
+            geodesic_area_m2: outline.geodesic_area_m2,
+            geodesic_perimeter_m: outline.geodesic_perimeter_m,
+        })
+        .collect();
+    let collection = CoastlineCollectionMeta {
+        name: "coastline".to_string(),
+        source_scene: meta.source_scene.clone(),
+        atoll_version: ATOLL_VERSION.to_string(),
+    };
+    (features, collection)
+}
+
+/// The grid's extent in the products' CRS, metres.
+fn map_extent(g: &crate::method::raster::GridSpec) -> MapExtent {
+    MapExtent {
         min_x_m: g.origin_x_m,
         min_y_m: g.origin_y_m,
         max_x_m: g.origin_x_m + g.cols as f64 * g.cell_size_m,
         max_y_m: g.origin_y_m + g.rows as f64 * g.cell_size_m,
-    };
+    }
+}
+
+/// What report.html shows: the headline, the map over the orthophoto (PNG bytes, if any) with
+/// the coastline's rings, the height map preview over the one ramp `range_m`, the alignment's
+/// residuals and the coastline's ruler table.
+fn html_report(
+    m: &Measurement,
+    p: &Products,
+    meta: &ProductsMeta,
+    extent: MapExtent,
+    (ortho_png, height_png): (Option<Vec<u8>>, Vec<u8>),
+    range_m: [f64; 2],
+) -> HtmlReport {
+    let coast = &p.coastline;
+    let epsg = p.epsg();
     let rings_m = p
         .islands
         .iter()
         .flat_map(|i| std::iter::once(i.projected.exterior()).chain(i.projected.interiors()))
         .map(|ring| ring.coords_iter().map(|c| [c.x, c.y]).collect())
         .collect();
-    let html = HtmlReport {
-        island_name: name.to_string(),
+    HtmlReport {
+        island_name: meta.island_name.clone(),
         source_scene: meta.source_scene.clone(),
         atoll_version: ATOLL_VERSION.to_string(),
         area_m2: p.headline.area_m2,
@@ -545,24 +591,7 @@ pub fn write_products(
             .collect(),
         fractal_dimension: coast.fractal_dimension,
         notes: default_method_notes(),
-    };
-    written.put_with(output, p, "report.html", |w| {
-        write_report_html(w, &html, &HtmlConfig::default())
-    })?;
-    write_qgis(
-        output,
-        &mut written,
-        p,
-        meta,
-        range_m,
-        [
-            extent.min_x_m,
-            extent.min_y_m,
-            extent.max_x_m,
-            extent.max_y_m,
-        ],
-    )?;
-    Ok(written)
+    }
 }
 
 /// The raster products and their previews, encoded.

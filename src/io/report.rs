@@ -426,23 +426,35 @@ pub struct ReportParts<'a> {
     pub timings: RunTimings,
 }
 
-impl Report {
-    /// Assembles the report of a run from every stage's result.
-    pub fn new(
-        m: &Measurement,
-        parts: ReportParts<'_>,
-        inputs: Inputs,
-        name: Option<String>,
-        inference: Option<InferenceReport>,
-    ) -> Report {
-        let ReportParts {
-            vote,
-            outline,
-            products,
-            timings,
-        } = parts;
-        let a = &m.alignment;
+impl AlignmentReport {
+    /// The report of the Sim(3) alignment.
+    fn new(a: &crate::method::align::Alignment) -> AlignmentReport {
         let r = &a.sim3.rotation;
+        AlignmentReport {
+            scale: a.sim3.scale,
+            rotation: [
+                [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+                [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+                [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+            ],
+            translation: [
+                a.sim3.translation.x,
+                a.sim3.translation.y,
+                a.sim3.translation.z,
+            ],
+            rmse_m: a.rmse_m,
+            max_residual_m: a.max_residual_m,
+            residuals_m: a.residuals_m.clone(),
+            frames_used: a.frames_used.clone(),
+            frames_dropped: a.frames_dropped.clone(),
+            coplanar: a.conditioning.coplanar,
+        }
+    }
+}
+
+impl VotingReport {
+    /// The report of the vote of `m` under `vote`.
+    fn new(m: &Measurement, vote: &VoteConfig) -> VotingReport {
         let (rule, min_votes, min_fraction) = match vote.rule {
             VoteRule::MinVotes { min_votes } => ("min_votes", min_votes, None),
             VoteRule::Visibility {
@@ -463,12 +475,52 @@ impl Report {
                 .sum::<f64>()
                 / m.frame_stats.len() as f64
         };
+        VotingReport {
+            points_total: m.points_total,
+            points_island: m.island.iter().filter(|b| **b).count(),
+            points_island_paper: m.island_paper.iter().filter(|b| **b).count(),
+            rule,
+            min_votes,
+            min_fraction,
+            depth_tolerance_m: vote.depth_tolerance_m,
+            min_depth_m: vote.min_depth_m,
+            slope_tolerance: vote.slope_tolerance,
+            zbuffer,
+            zbuffer_cell_px_mean: zmean,
+        }
+    }
+}
+
+impl TimingsReport {
+    /// The stages' timings of the measurement with the caller's.
+    fn new(stages: &StageTimings, run: &RunTimings) -> TimingsReport {
+        TimingsReport {
+            read: run.read_s,
+            align: stages.align_s,
+            vote: stages.vote_s,
+            area: stages.area_s,
+            products: run.products_s,
+            total: run.total_s,
+        }
+    }
+}
+
+impl Report {
+    /// Assembles the report of a run from every stage's result.
+    pub fn new(
+        m: &Measurement,
+        parts: ReportParts<'_>,
+        inputs: Inputs,
+        name: Option<String>,
+        inference: Option<InferenceReport>,
+    ) -> Report {
+        let ReportParts {
+            vote,
+            outline,
+            products,
+            timings,
+        } = parts;
         let headline = outline.map_or_else(|| Headline::of_points(m), |p| p.headline);
-        let StageTimings {
-            align_s,
-            vote_s,
-            area_s,
-        } = m.timings;
         Report {
             atoll_version: ATOLL_VERSION,
             name,
@@ -496,38 +548,8 @@ impl Report {
                     .as_ref()
                     .map(|p| p.area_m2),
             },
-            alignment: AlignmentReport {
-                scale: a.sim3.scale,
-                rotation: [
-                    [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
-                    [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
-                    [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
-                ],
-                translation: [
-                    a.sim3.translation.x,
-                    a.sim3.translation.y,
-                    a.sim3.translation.z,
-                ],
-                rmse_m: a.rmse_m,
-                max_residual_m: a.max_residual_m,
-                residuals_m: a.residuals_m.clone(),
-                frames_used: a.frames_used.clone(),
-                frames_dropped: a.frames_dropped.clone(),
-                coplanar: a.conditioning.coplanar,
-            },
-            voting: VotingReport {
-                points_total: m.points_total,
-                points_island: m.island.iter().filter(|b| **b).count(),
-                points_island_paper: m.island_paper.iter().filter(|b| **b).count(),
-                rule,
-                min_votes,
-                min_fraction,
-                depth_tolerance_m: vote.depth_tolerance_m,
-                min_depth_m: vote.min_depth_m,
-                slope_tolerance: vote.slope_tolerance,
-                zbuffer,
-                zbuffer_cell_px_mean: zmean,
-            },
+            alignment: AlignmentReport::new(&m.alignment),
+            voting: VotingReport::new(m, vote),
             consistency: m.consistency.clone(),
             origin: OriginReport {
                 latitude: m.origin.latitude_deg,
@@ -535,14 +557,7 @@ impl Report {
                 height_m: m.origin.height_m,
                 frame: "local East-North-Up tangent to WGS 84 at the origin, metres",
             },
-            timings_s: TimingsReport {
-                read: timings.read_s,
-                align: align_s,
-                vote: vote_s,
-                area: area_s,
-                products: timings.products_s,
-                total: timings.total_s,
-            },
+            timings_s: TimingsReport::new(&m.timings, &timings),
             inputs,
             sea_level: outline.map(|p| p.sea_level.clone()),
             orbit_centre_enu_m: outline.and_then(|p| p.orbit_centre_enu_m),
