@@ -30,6 +30,7 @@ mod frames;
 #[cfg(test)]
 mod frames_tests;
 mod order;
+mod pass1;
 mod pass2;
 mod roofline;
 #[cfg(test)]

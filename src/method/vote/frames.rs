@@ -16,11 +16,12 @@
 //! docs/performance.md.
 
 use super::blocks::{decide, DepthGroups, MaskTiles, Reach, HIDDEN, SUB};
-use super::culling::{block_boxes, culled, BlockBox, BLOCK};
+use super::culling::{block_boxes, BlockBox};
 use super::order::{restore_order, vote_order};
+use super::pass1::lower_zbuffers;
 use super::pass2::{pass2_range, reproject_blocks, BitMask, Test, OUTSIDE};
 use super::tuning::FramesVoteConfig;
-use super::zbuffer::{Projector, Run, ZBuffer};
+use super::zbuffer::{Projector, ZBuffer};
 use super::{cell_side_px, visibility_growth, FrameStats, VoteConfig, VoteCounts, VoteError};
 use crate::method::camera::Camera;
 use crate::method::mask::Mask;
@@ -468,21 +469,14 @@ impl FrameScratch {
 /// Fate of a block that goes point by point.
 const UNDECIDED: u32 = u32::MAX;
 
-/// Votes one frame under each of `configs` (sharing `min_depth_m`, validated by the caller),
-/// skipping the blocks of [`BLOCK`] points whose bounding box (`boxes`, empty for none) is out
-/// of frame and, with `scratch.decide_blocks`, counting whole the blocks that [`super::blocks`] decides,
-/// adding to the packed counters `counters[c]` (`visible | votes << 16` per point, each as long
-/// as `points`; the caller keeps both halves below 2¹⁶ by voting at most [`MAX_FRAMES`] frames
-/// into them).
-pub(crate) fn vote_frame(
+/// Refuses a frame whose mask is not the camera's size, whose images are too large to vote or
+/// whose counters are not one per point.
+fn check_frame(
     points: &[[f32; 3]],
-    boxes: &[BlockBox],
     camera: &Camera,
     mask: &Mask,
-    configs: &[VoteConfig],
-    counters: &mut [&mut [u32]],
-    scratch: &mut FrameScratch,
-) -> Result<Vec<FrameStats>, VoteError> {
+    counters: &[&mut [u32]],
+) -> Result<(), VoteError> {
     let k = &camera.intrinsics;
     if (k.width, k.height) != (mask.width(), mask.height()) {
         return Err(VoteError::SizeMismatch {
@@ -506,6 +500,26 @@ pub(crate) fn vote_frame(
             points: points.len(),
         });
     }
+    Ok(())
+}
+
+/// Votes one frame under each of `configs` (sharing `min_depth_m`, validated by the caller),
+/// skipping the blocks of [`BLOCK`](super::culling::BLOCK) points whose bounding box (`boxes`, empty for none) is out
+/// of frame and, with `scratch.decide_blocks`, counting whole the blocks that [`super::blocks`] decides,
+/// adding to the packed counters `counters[c]` (`visible | votes << 16` per point, each as long
+/// as `points`; the caller keeps both halves below 2¹⁶ by voting at most [`MAX_FRAMES`] frames
+/// into them).
+pub(crate) fn vote_frame(
+    points: &[[f32; 3]],
+    boxes: &[BlockBox],
+    camera: &Camera,
+    mask: &Mask,
+    configs: &[VoteConfig],
+    counters: &mut [&mut [u32]],
+    scratch: &mut FrameScratch,
+) -> Result<Vec<FrameStats>, VoteError> {
+    check_frame(points, camera, mask, counters)?;
+    let k = &camera.intrinsics;
     let Some(first) = configs.first() else {
         return Ok(Vec::new());
     };
@@ -548,30 +562,7 @@ pub(crate) fn vote_frame(
     if decide_blocks {
         reach.resize(points.len().div_ceil(SUB), Reach::None);
     }
-    // A cell's minimum is the minimum of its pixels' minima: with a per-pixel buffer among
-    // several (the paper's pass beside atoll's), the points are lowered into that one only and
-    // the coarser buffers are reduced from it, one pass over the pixels instead of the points.
-    let fine = zbufs.iter().position(|zb| zb.side() == 1);
-    let in_frame = match (fine, zbufs.as_mut_slice()) {
-        (_, [a]) => pass1(&proj, points, boxes, cache, reach, [a]),
-        (Some(f), many) => {
-            let mut fine = std::mem::take(&mut many[f]);
-            let n = pass1(&proj, points, boxes, cache, reach, [&mut fine]);
-            for zb in many.iter_mut() {
-                zb.lower_from_pixels(&fine);
-            }
-            many[f] = fine;
-            n
-        }
-        (None, [a, b]) => pass1(&proj, points, boxes, cache, reach, [a, b]),
-        (None, many) => {
-            let mut n = 0;
-            for zb in many {
-                n = pass1(&proj, points, boxes, cache, reach, [zb]);
-            }
-            n
-        }
-    };
+    let in_frame = lower_zbuffers(&proj, points, boxes, cache, reach, zbufs);
     seconds.pass1 += t.elapsed().as_secs_f64();
     let t = Instant::now();
     bits.fill_from(mask);
@@ -701,90 +692,4 @@ fn pass2_blocks<const N: usize>(
         let r = range(start, b);
         pass2_range(&cache[r.clone()], bits, &mut tests, r);
     }
-}
-
-/// Pass 1 of one frame: projects every point once, caches pixel and depth (in `cache`, as long
-/// as `points`; empty: no cache, each block projected into a block's scratch), and lowers each
-/// of the `N` z-buffers. Returns the number of points in frame.
-///
-/// The projection of a block is branch-free, so it vectorises: two points an instruction on
-/// baseline x86-64 (SSE2), four where the CPU has AVX2, chosen at run time. Both paths compute
-/// the same IEEE operations in the same order (no fused multiply-add), so the results agree bit
-/// for bit.
-fn pass1<const N: usize>(
-    proj: &Projector,
-    points: &[[f32; 3]],
-    boxes: &[BlockBox],
-    cache: &mut [[u32; 2]],
-    reach: &mut [Reach],
-    zbufs: [&mut ZBuffer; N],
-) -> usize {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { pass1_avx2(proj, points, boxes, cache, reach, zbufs) };
-    }
-    pass1_portable(proj, points, boxes, cache, reach, zbufs)
-}
-
-/// [`pass1`] compiled for AVX2.
-///
-/// # Safety
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn pass1_avx2<const N: usize>(
-    proj: &Projector,
-    points: &[[f32; 3]],
-    boxes: &[BlockBox],
-    cache: &mut [[u32; 2]],
-    reach: &mut [Reach],
-    zbufs: [&mut ZBuffer; N],
-) -> usize {
-    pass1_portable(proj, points, boxes, cache, reach, zbufs)
-}
-
-/// [`pass1`] for any CPU.
-#[inline(always)]
-fn pass1_portable<const N: usize>(
-    proj: &Projector,
-    points: &[[f32; 3]],
-    boxes: &[BlockBox],
-    cache: &mut [[u32; 2]],
-    reach: &mut [Reach],
-    mut zbufs: [&mut ZBuffer; N],
-) -> usize {
-    let mut in_frame = 0usize;
-    let mut runs = [Run::default(); N];
-    let mut scratch = [[OUTSIDE, 0]; BLOCK];
-    for (b, pts) in points.chunks(BLOCK).enumerate() {
-        let slots = match cache.get_mut(b * BLOCK..b * BLOCK + pts.len()) {
-            Some(slots) => slots,
-            None => &mut scratch[..pts.len()],
-        };
-        if culled(proj, boxes, b) {
-            slots.fill([OUTSIDE, 0]);
-            continue;
-        }
-        proj.project_block(pts, slots, OUTSIDE);
-        // Reach of each decision block (the culled ones stay `Reach::None`).
-        if let Some(reach) = reach.get_mut(b * (BLOCK / SUB)..) {
-            for (r, sub) in reach.iter_mut().zip(slots.chunks(SUB)) {
-                *r = Reach::of(sub);
-            }
-        }
-        for &[uv, bits] in slots.iter() {
-            if uv != OUTSIDE {
-                let (u, v) = (uv & 0xffff, uv >> 16);
-                for (zb, run) in zbufs.iter_mut().zip(runs.iter_mut()) {
-                    zb.lower(run, u, v, bits);
-                }
-                in_frame += 1;
-            }
-        }
-    }
-    for (zb, run) in zbufs.iter_mut().zip(runs.iter_mut()) {
-        zb.flush(run);
-    }
-    in_frame
 }
