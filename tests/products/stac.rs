@@ -277,3 +277,26 @@ fn stac_item_is_a_valid_item_with_bands_and_a_self_link() {
         }
     }
 }
+
+/// `stac.json` read by stac-pydantic (the STAC Item model of the stac-utils project: core
+/// fields, GeoJSON geometry, bbox, datetime, assets, links), as a STAC tool of the user's would
+/// read it; and the same item with its datetime removed refused, so that the check can fail.
+#[test]
+fn stac_item_validates_with_stac_pydantic() {
+    let (_, out) = clean_run();
+    let item = out.join("stac.json");
+    let script = "import json, sys\n\
+                  from stac_pydantic import Item\n\
+                  d = json.load(open(sys.argv[1]))\n\
+                  Item.model_validate(d)\n\
+                  del d['properties']['datetime']\n\
+                  try:\n    Item.model_validate(d)\n    print('broken item accepted')\n\
+                  except Exception:\n    print('valid')\n";
+    if let Some(text) = external(
+        "python3",
+        &["-c", script, item.to_str().unwrap()],
+        "PyPI stac-pydantic",
+    ) {
+        assert_eq!(text.trim(), "valid");
+    }
+}
