@@ -37,7 +37,8 @@ import os
 
 import numpy as np
 import onnx
-from onnx import TensorProto, helper, numpy_helper
+from onnx import TensorProto, helper
+from onnx_nodes import const, f32, i64, pixel_rays
 
 import sam_models
 import vggt_model
@@ -104,16 +105,7 @@ def random_similarities(rng):
     return np.array(sims), np.array(unscale)
 
 
-def const(name, array):
-    return helper.make_node("Constant", [], [name], value=numpy_helper.from_array(array, name))
 
-
-def i64(values):
-    return np.array(values, dtype=np.int64)
-
-
-def f32(values):
-    return np.array(values, dtype=np.float32)
 
 
 def save(model, name):
@@ -150,33 +142,7 @@ def pi3_model(poses, sims, unscale):
         n("Gather", ["shape", "i1"], ["N"]),
         n("Gather", ["shape", "i3"], ["H"]),
         n("Gather", ["shape", "i4"], ["W"]),
-        n("Cast", ["H"], ["Hf"], to=TensorProto.FLOAT),
-        n("Cast", ["W"], ["Wf"], to=TensorProto.FLOAT),
-        n("Range", ["i0", "W", "i1"], ["u_i"]),
-        n("Range", ["i0", "H", "i1"], ["v_i"]),
-        n("Cast", ["u_i"], ["u_f"], to=TensorProto.FLOAT),
-        n("Cast", ["v_i"], ["v_f"], to=TensorProto.FLOAT),
-        n("Add", ["u_f", "half"], ["u"]),
-        n("Add", ["v_f", "half"], ["v"]),
-        n("Mul", ["Hf", "k"], ["f"]),
-        n("Mul", ["Wf", "half"], ["cx"]),
-        n("Mul", ["Hf", "half"], ["cy"]),
-        n("Sub", ["u", "cx"], ["du"]),
-        n("Sub", ["v", "cy"], ["dv"]),
-        n("Div", ["du", "f"], ["xn"]),
-        n("Div", ["dv", "f"], ["yn"]),
-        n("Unsqueeze", ["H", "ax0"], ["H1"]),
-        n("Unsqueeze", ["W", "ax0"], ["W1"]),
-        n("Concat", ["H1", "W1"], ["hw"], axis=0),
-        n("Unsqueeze", ["xn", "ax0"], ["xn_row"]),
-        n("Unsqueeze", ["yn", "ax1"], ["yn_col"]),
-        n("Expand", ["xn_row", "hw"], ["X"]),
-        n("Expand", ["yn_col", "hw"], ["Y"]),
-        n("Expand", ["one", "hw"], ["Z"]),
-        n("Unsqueeze", ["X", "axm1"], ["X1"]),
-        n("Unsqueeze", ["Y", "axm1"], ["Y1"]),
-        n("Unsqueeze", ["Z", "axm1"], ["Z1"]),
-        n("Concat", ["X1", "Y1", "Z1"], ["dirs_cam"], axis=-1),
+        *pixel_rays(),
         const("flat_shape", i64([1, 1, -1, 3])),
         n("Reshape", ["dirs_cam", "flat_shape"], ["dirs_flat"]),
         # Frame index from the red channel.

@@ -15,7 +15,8 @@ encoder/decoder -- but computes a known function, so the plumbing can be checked
 """
 
 import numpy as np
-from onnx import TensorProto, helper, numpy_helper
+from onnx import TensorProto, helper
+from onnx_nodes import const, f32, i64
 
 OPSET = 17
 SIDE = 1024
@@ -30,16 +31,7 @@ IMAGENET_STD = [0.229, 0.224, 0.225]
 n = helper.make_node
 
 
-def const(name, array):
-    return n("Constant", [], [name], value=numpy_helper.from_array(array, name))
 
-
-def f32(v):
-    return np.array(v, dtype=np.float32)
-
-
-def i64(v):
-    return np.array(v, dtype=np.int64)
 
 
 def vi(name, dtype, dims):
