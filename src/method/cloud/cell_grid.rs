@@ -218,21 +218,27 @@ impl CellGrid {
         out
     }
 
-    /// The nearest other point of the point at `skip` in `sorted`, `q`, through squares of
-    /// cells around its own, doubling in radius; `None` when that would compare more than
-    /// [`MAX_SCANNED`] points without a certain answer.
-    fn search(&self, skip: usize, q: [f64; 2]) -> Option<f64> {
+    /// The cell `(cx, cy)` holding `q` (x, y), how far `q` is inside it (in cells: the nearest
+    /// cell side) and the most rings of cells around it the grid has.
+    fn locate(&self, q: [f64; 2]) -> (usize, usize, f64, usize) {
         let fx = (q[0] - self.min[0]) / self.cell_m;
         let fy = (q[1] - self.min[1]) / self.cell_m;
         let cx = (fx as usize).min(self.cols - 1);
         let cy = (fy as usize).min(self.rows - 1);
-        // How far the query is inside its own cell, in cells: the nearest cell side.
         let inner = (fx - cx as f64)
             .min(cx as f64 + 1.0 - fx)
             .min(fy - cy as f64)
             .min(cy as f64 + 1.0 - fy)
             .max(0.0);
         let whole = cx.max(self.cols - 1 - cx).max(cy).max(self.rows - 1 - cy);
+        (cx, cy, inner, whole)
+    }
+
+    /// The nearest other point of the point at `skip` in `sorted`, `q`, through squares of
+    /// cells around its own, doubling in radius; `None` when that would compare more than
+    /// [`MAX_SCANNED`] points without a certain answer.
+    fn search(&self, skip: usize, q: [f64; 2]) -> Option<f64> {
+        let (cx, cy, inner, whole) = self.locate(q);
         let mut best = f64::INFINITY;
         let mut scanned = 0;
         let mut r = 1;
@@ -343,16 +349,7 @@ impl CellGrid {
     /// [`MAX_SCANNED`] points without a certain answer.
     fn search_k(&self, in_cells: &[[f32; 3]], q: [f32; 3], k: usize, out: &mut Vec<f32>) -> bool {
         out.clear();
-        let fx = (f64::from(q[0]) - self.min[0]) / self.cell_m;
-        let fy = (f64::from(q[1]) - self.min[1]) / self.cell_m;
-        let cx = (fx as usize).min(self.cols - 1);
-        let cy = (fy as usize).min(self.rows - 1);
-        let inner = (fx - cx as f64)
-            .min(cx as f64 + 1.0 - fx)
-            .min(fy - cy as f64)
-            .min(cy as f64 + 1.0 - fy)
-            .max(0.0);
-        let whole = cx.max(self.cols - 1 - cx).max(cy).max(self.rows - 1 - cy);
+        let (cx, cy, inner, whole) = self.locate([f64::from(q[0]), f64::from(q[1])]);
         let mut scanned = 0;
         let offer_cells = |c0: usize, c1: usize, out: &mut Vec<f32>| {
             let (lo, hi) = (self.start[c0] as usize, self.start[c1] as usize);
